@@ -1,0 +1,105 @@
+cmake_minimum_required(VERSION 3.22)
+project(proprio VERSION 0.1.0 LANGUAGES CXX)
+
+# ---------------------------------------------------------------------------
+# Options
+# ---------------------------------------------------------------------------
+option(PROPRIO_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
+option(PROPRIO_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(PROPRIO_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PROPRIO_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# ---------------------------------------------------------------------------
+# Dependencies (Debian 12 packages; see proprio.sh)
+# ---------------------------------------------------------------------------
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(urdfdom REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Ceres 2.1 REQUIRED)
+if(PROPRIO_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(PROPRIO_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
+
+# ---------------------------------------------------------------------------
+# Common compile settings, applied per target through proprio_target_defaults()
+# ---------------------------------------------------------------------------
+add_library(proprio_build_flags INTERFACE)
+target_compile_options(proprio_build_flags INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local
+  -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual)
+# GCC 12 reports -Wrestrict inside libstdc++'s std::string operator+ at -O2 (GCC bug 105329),
+# a false positive in code we do not own.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(proprio_build_flags INTERFACE -Wno-restrict)
+endif()
+if(PROPRIO_WERROR)
+  target_compile_options(proprio_build_flags INTERFACE -Werror)
+endif()
+if(PROPRIO_SANITIZE)
+  target_compile_options(proprio_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined)
+  target_link_options(proprio_build_flags INTERFACE -fsanitize=address,undefined)
+endif()
+# Debug builds fill every Eigen matrix with NaN so that a read before write shows up.
+target_compile_definitions(proprio_build_flags INTERFACE $<$<CONFIG:Debug>:EIGEN_INITIALIZE_MATRICES_BY_NAN>)
+
+# proprio_library(NAME <short> SOURCES ... DEPS ...): a library target proprio_<short> with the
+# alias proprio::<short>, public headers in <folder>/include.
+function(proprio_library)
+  cmake_parse_arguments(PL "" "NAME;INCLUDE_DIR" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(proprio_${PL_NAME} ${PL_SOURCES})
+  add_library(proprio::${PL_NAME} ALIAS proprio_${PL_NAME})
+  if(NOT PL_INCLUDE_DIR)
+    set(PL_INCLUDE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  endif()
+  target_include_directories(proprio_${PL_NAME} PUBLIC $<BUILD_INTERFACE:${PL_INCLUDE_DIR}>)
+  target_link_libraries(proprio_${PL_NAME} PUBLIC ${PL_DEPS} PRIVATE proprio_build_flags ${PL_PRIVATE_DEPS})
+  set_target_properties(proprio_${PL_NAME} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+
+# proprio_test(NAME <name> SOURCES ... DEPS ... [TIMEOUT s] [LABELS ...]): one GoogleTest binary,
+# registered with CTest test by test.
+function(proprio_test)
+  cmake_parse_arguments(PT "" "NAME;TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  if(NOT PT_TIMEOUT)
+    set(PT_TIMEOUT 300)
+  endif()
+  add_executable(${PT_NAME} ${PT_SOURCES})
+  target_link_libraries(${PT_NAME} PRIVATE ${PT_DEPS} GTest::gtest GTest::gtest_main proprio_build_flags)
+  target_compile_definitions(${PT_NAME} PRIVATE PROPRIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${PT_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${PT_TIMEOUT} LABELS "${PT_LABELS}")
+endfunction()
+
+# Where the shipped robots live, compiled into the loader so `--robot hyq` works from any directory.
+set(PROPRIO_ROBOTS_DIR "${PROJECT_SOURCE_DIR}/datasets/robots")
+
+# ---------------------------------------------------------------------------
+# Libraries, apps, tests. Folders that later work adds are picked up when present.
+# ---------------------------------------------------------------------------
+add_subdirectory(core)
+add_subdirectory(datasets)
+foreach(dir filter factors smoother)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+add_subdirectory(apps)
+
+if(PROPRIO_BUILD_TESTS)
+  include(GoogleTest)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,146 @@
+#include "proprio/core/leg_kinematics.hpp"
+
+#include <Eigen/QR>
+#include <cassert>
+
+namespace proprio {
+
+namespace {
+
+// Orientation of link i in its parent frame for joint angle q: R_prev_joint * Rot(axis, q).
+Mat3 jointRotation(const LegLink& link, double q) {
+  return link.T_prev_joint.linear() * Eigen::AngleAxisd(q, link.axis).toRotationMatrix();
+}
+
+}  // namespace
+
+Vec3 legForwardKinematics(const Leg& leg, const LegVectorRef& q_leg, LegWorkspace& ws, LegJacobian* J_b_foot) {
+  assert(q_leg.size() == leg.dof);
+  Mat3 R = Mat3::Identity();
+  Vec3 p = Vec3::Zero();
+  for (int i = 0; i < leg.dof; ++i) {
+    const LegLink& link = leg.links[static_cast<std::size_t>(i)];
+    const auto k = static_cast<std::size_t>(i);
+    p = p + R * link.T_prev_joint.translation();
+    ws.R_prev_i[k] = jointRotation(link, q_leg[i]);
+    R = R * ws.R_prev_i[k];
+    ws.R_b_i[k] = R;
+    ws.p_b_i[k] = p;
+    ws.axis_b_i[k] = R * link.axis;
+  }
+  const Vec3 p_b_foot = p + R * leg.T_last_foot.translation();
+  if (J_b_foot != nullptr) {
+    J_b_foot->resize(3, leg.dof);
+    for (int i = 0; i < leg.dof; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      J_b_foot->col(i) = ws.axis_b_i[k].cross(p_b_foot - ws.p_b_i[k]);
+    }
+  }
+  return p_b_foot;
+}
+
+Vec3 footPosition(const Leg& leg, const LegVectorRef& q_leg) {
+  LegWorkspace ws;
+  return legForwardKinematics(leg, q_leg, ws);
+}
+
+LegJacobian footJacobian(const Leg& leg, const LegVectorRef& q_leg) {
+  LegWorkspace ws;
+  LegJacobian J;
+  legForwardKinematics(leg, q_leg, ws, &J);
+  return J;
+}
+
+Vec3 footVelocity(const Leg& leg, const LegVectorRef& q_leg, const LegVectorRef& qd_leg) {
+  return footJacobian(leg, q_leg) * qd_leg;
+}
+
+void legInverseDynamics(const Leg& leg, const LegVectorRef& q_leg, const LegVectorRef& qd_leg,
+                        const LegVectorRef& qdd_leg, const BaseMotion& base, LegWorkspace& ws,
+                        Eigen::Ref<Eigen::VectorXd> tau_out, const Vec3* F_b_foot, Wrench* on_base) {
+  assert(q_leg.size() == leg.dof && qd_leg.size() == leg.dof && qdd_leg.size() == leg.dof);
+  assert(tau_out.size() == leg.dof);
+  const int n = leg.dof;
+
+  // Forward pass: velocities and accelerations of each link, in its own frame.
+  Vec3 omega_p = base.omega_b;
+  Vec3 domega_p = base.domega_b;
+  Vec3 acc_p = base.f_b;
+  Mat3 R_b = Mat3::Identity();
+  for (int i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const LegLink& link = leg.links[k];
+    const Mat3 R = jointRotation(link, q_leg[i]);  // R_{i-1, i}
+    const Vec3& p = link.T_prev_joint.translation();  // origin of i in i-1
+    ws.R_prev_i[k] = R;
+    R_b = R_b * R;
+    ws.R_b_i[k] = R_b;
+    const Vec3 omega_rel = link.axis * qd_leg[i];
+    const Vec3 omega_p_in_i = R.transpose() * omega_p;
+    ws.omega_i[k] = omega_p_in_i + omega_rel;
+    ws.domega_i[k] = R.transpose() * domega_p + link.axis * qdd_leg[i] + omega_p_in_i.cross(omega_rel);
+    ws.acc_i[k] = R.transpose() * (acc_p + domega_p.cross(p) + omega_p.cross(omega_p.cross(p)));
+    const BodyInertia& I = link.inertia;
+    const Vec3& w = ws.omega_i[k];
+    const Vec3& dw = ws.domega_i[k];
+    const Vec3 acc_com = ws.acc_i[k] + dw.cross(I.com) + w.cross(w.cross(I.com));
+    ws.force_i[k] = I.mass * acc_com;
+    ws.moment_i[k] = I.inertia_com * dw + w.cross(I.inertia_com * w);
+    omega_p = ws.omega_i[k];
+    domega_p = ws.domega_i[k];
+    acc_p = ws.acc_i[k];
+  }
+
+  // Backward pass: f, m = force and moment (about the link origin) that link i-1 exerts on link i.
+  Vec3 f_child = Vec3::Zero();  // force that link i exerts on its child (or on the ground), in i
+  Vec3 m_child = Vec3::Zero();  // moment about the child's origin (the foot centre for the tip)
+  Vec3 p_child = leg.T_last_foot.translation();
+  Mat3 R_child = Mat3::Identity();
+  if (F_b_foot != nullptr) {
+    // The foot pushes on the ground with -F; expressed in the last link frame.
+    f_child = -(ws.R_b_i[static_cast<std::size_t>(n - 1)].transpose() * (*F_b_foot));
+    R_child = Mat3::Identity();
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    const auto k = static_cast<std::size_t>(i);
+    const LegLink& link = leg.links[k];
+    const Vec3 f_c = R_child * f_child;
+    const Vec3 f = ws.force_i[k] + f_c;
+    const Vec3 m = ws.moment_i[k] + R_child * m_child + link.inertia.com.cross(ws.force_i[k]) + p_child.cross(f_c);
+    tau_out[i] = link.axis.dot(m);
+    f_child = f;
+    m_child = m;
+    p_child = link.T_prev_joint.translation();
+    R_child = ws.R_prev_i[k];
+  }
+  if (on_base != nullptr) {
+    // Base exerts (R f, p x R f + R m) on the first link; the leg exerts the opposite.
+    const Vec3 f_b = R_child * f_child;
+    on_base->force = -f_b;
+    on_base->moment = -(R_child * m_child + p_child.cross(f_b));
+  }
+}
+
+void legBiasTorques(const Leg& leg, const LegVectorRef& q_leg, const LegVectorRef& qd_leg,
+                    const Vec3& omega_b, const Vec3& g_b, LegWorkspace& ws, Eigen::Ref<Eigen::VectorXd> h_out) {
+  BaseMotion base;
+  base.omega_b = omega_b;
+  base.domega_b.setZero();
+  base.f_b = -g_b;
+  const LegVector zero = LegVector::Zero(leg.dof);
+  legInverseDynamics(leg, q_leg, qd_leg, zero, base, ws, h_out);
+}
+
+Vec3 grfFromTorques(const LegJacobian& J_b_foot, const LegVectorRef& tau_leg, const LegVectorRef& h_leg) {
+  const LegVector rhs = -(tau_leg - h_leg);
+  if (J_b_foot.cols() == 3) {
+    const Mat3 Jt = J_b_foot.transpose();
+    return Jt.partialPivLu().solve(Vec3(rhs));
+  }
+  using JtType = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, kMaxLegDof, 3>;
+  const JtType Jt = J_b_foot.transpose();
+  Eigen::CompleteOrthogonalDecomposition<JtType> cod(Jt);
+  return cod.solve(rhs);
+}
+
+}  // namespace proprio

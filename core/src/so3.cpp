@@ -1,0 +1,127 @@
+#include "proprio/core/so3.hpp"
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+
+namespace proprio {
+
+namespace {
+constexpr double kSmallAngle = 1e-8;
+constexpr double kPi = 3.14159265358979323846;
+}  // namespace
+
+Mat3 skew(const Vec3& v) {
+  Mat3 S;
+  S << 0.0, -v.z(), v.y(),  //
+      v.z(), 0.0, -v.x(),   //
+      -v.y(), v.x(), 0.0;
+  return S;
+}
+
+Vec3 vex(const Mat3& X) {
+  return 0.5 * Vec3(X(2, 1) - X(1, 2), X(0, 2) - X(2, 0), X(1, 0) - X(0, 1));
+}
+
+Mat3 expSO3(const Vec3& phi) {
+  const double theta2 = phi.squaredNorm();
+  const double theta = std::sqrt(theta2);
+  const Mat3 S = skew(phi);
+  double a = 0.0;
+  double b = 0.0;
+  if (theta < kSmallAngle) {
+    a = 1.0 - theta2 / 6.0;
+    b = 0.5 - theta2 / 24.0;
+  } else {
+    a = std::sin(theta) / theta;
+    b = (1.0 - std::cos(theta)) / theta2;
+  }
+  return Mat3::Identity() + a * S + b * S * S;
+}
+
+Vec3 logSO3(const Mat3& R) {
+  const double cos_theta = std::clamp(0.5 * (R.trace() - 1.0), -1.0, 1.0);
+  const double theta = std::acos(cos_theta);
+  const Vec3 w = vex(R);  // = sin(theta) * axis
+  if (theta < kSmallAngle) {
+    // R ≈ I + S(phi) + S(phi)^2/2: the skew part gives phi to second order.
+    return w;
+  }
+  if (kPi - theta < 1e-6) {
+    // Near π, sin θ → 0: take the axis from the symmetric part, R + I ≈ 2 a a^T.
+    const Mat3 B = 0.5 * (R + Mat3::Identity());
+    int k = 0;
+    B.diagonal().maxCoeff(&k);
+    Vec3 axis = B.col(k) / std::sqrt(std::max(B(k, k), 1e-300));
+    axis.normalize();
+    // Fix the sign with the (small) skew part when it is informative.
+    if (axis.dot(w) < 0.0) axis = -axis;
+    return theta * axis;
+  }
+  return (theta / std::sin(theta)) * w;
+}
+
+Mat3 rightJacobianSO3(const Vec3& phi) {
+  const double theta2 = phi.squaredNorm();
+  const double theta = std::sqrt(theta2);
+  const Mat3 S = skew(phi);
+  if (theta < 1e-5) {
+    return Mat3::Identity() - 0.5 * S + (1.0 / 6.0) * S * S;
+  }
+  return Mat3::Identity() - ((1.0 - std::cos(theta)) / theta2) * S +
+         ((theta - std::sin(theta)) / (theta2 * theta)) * S * S;
+}
+
+Mat3 rightJacobianInverseSO3(const Vec3& phi) {
+  const double theta2 = phi.squaredNorm();
+  const double theta = std::sqrt(theta2);
+  const Mat3 S = skew(phi);
+  if (theta < 1e-5) {
+    return Mat3::Identity() + 0.5 * S + (1.0 / 12.0) * S * S;
+  }
+  const double c = 1.0 / theta2 - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta));
+  return Mat3::Identity() + 0.5 * S + c * S * S;
+}
+
+Mat3 leftJacobianSO3(const Vec3& phi) { return rightJacobianSO3(-phi); }
+
+Mat3 saturate(const Mat3& X) { return X.cwiseMax(-1.0).cwiseMin(1.0); }
+
+Mat3 symmetricPart(const Mat3& X) { return 0.5 * (X + X.transpose()); }
+
+Mat3 projectToSO3(const Mat3& M) {
+  Eigen::JacobiSVD<Mat3> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3 D = Mat3::Identity();
+  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0 ? -1.0 : 1.0;
+  return svd.matrixU() * D * svd.matrixV().transpose();
+}
+
+Mat3 rotationFromQuaternion(const Quat& q) { return q.normalized().toRotationMatrix(); }
+
+Quat quaternionFromRotation(const Mat3& R) {
+  Quat q(R);
+  q.normalize();
+  if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+  return q;
+}
+
+Vec3 rollPitchYawFromRotation(const Mat3& R) {
+  const double pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
+  const double roll = std::atan2(R(2, 1), R(2, 2));
+  const double yaw = std::atan2(R(1, 0), R(0, 0));
+  return {roll, pitch, yaw};
+}
+
+Mat3 rotationFromRollPitchYaw(double roll, double pitch, double yaw) {
+  return (Eigen::AngleAxisd(yaw, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch, Vec3::UnitY()) *
+          Eigen::AngleAxisd(roll, Vec3::UnitX()))
+      .toRotationMatrix();
+}
+
+double yawFromRotation(const Mat3& R) { return std::atan2(R(1, 0), R(0, 0)); }
+
+double rotationAngleBetween(const Mat3& Ra, const Mat3& Rb) {
+  return logSO3(Ra.transpose() * Rb).norm();
+}
+
+}  // namespace proprio

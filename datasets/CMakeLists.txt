@@ -1,0 +1,12 @@
+# Dataset format v1: in-memory types, strict reader, atomic writer, playback.
+proprio_library(NAME datasets
+  SOURCES
+    src/dataset.cpp
+  DEPS proprio::core)
+
+# The simulator (proprio::sim) and the evaluation tools (proprio::eval) live in sub-folders.
+foreach(sub sim eval)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    add_subdirectory(${sub})
+  endif()
+endforeach()
