@@ -1,0 +1,55 @@
+// Estimators known to `proprio run`, `proprio config` and the demo. Each estimator's adapter
+// (apps/proprio/est_<name>.cpp) registers itself with PROPRIO_ESTIMATOR: how to read its section
+// of the configuration YAML, how to print its defaults, and how to run it over a dataset through
+// the library's streaming (or batch) API.
+//
+// Configuration file layout (one YAML for every estimator; absent keys keep their defaults):
+//   filter:   {...}   # FilterOptions
+//   smoother: {...}   # fixed-lag smoother options
+//   batch:    {...}   # batch smoother options
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "proprio/datasets/dataset.hpp"
+#include "proprio/datasets/outputs.hpp"
+
+namespace proprio::cli {
+
+struct EstimatorOutput {
+  data::Trajectory trajectory;
+  std::optional<data::ContactEstimates> contacts;
+  std::optional<data::LegOdometryLog> legodom;
+  /// Counters and facts for the run summary and run.json (e.g. rejected measurements).
+  nlohmann::json stats = nlohmann::json::object();
+};
+
+struct Estimator {
+  std::string name;  ///< sub-folder of OUT and the --estimator value
+  std::string description;
+  int order = 100;  ///< order in `--estimator all`
+  /// YAML text of the defaults of this estimator's section (without the section key).
+  std::function<std::string()> default_config_yaml;
+  /// Runs over the dataset. `section` is this estimator's YAML section (may be undefined);
+  /// `file` names the config file for errors. `used_config` receives the full options used.
+  /// `progress(fraction)` may be called often.
+  std::function<EstimatorOutput(const data::Dataset& dataset, const YAML::Node& section, const std::string& file,
+                                nlohmann::json& used_config, const std::function<void(double)>& progress)>
+      run;
+};
+
+bool registerEstimator(Estimator estimator);
+/// All registered estimators, sorted by order.
+std::vector<Estimator> registeredEstimators();
+
+}  // namespace proprio::cli
+
+#define PROPRIO_ESTIMATOR(...) \
+  [[maybe_unused]] static const bool PROPRIO_CONCAT(proprio_est_, __LINE__) = ::proprio::cli::registerEstimator(__VA_ARGS__)
