@@ -2,6 +2,9 @@
 proprio_library(NAME datasets
   SOURCES
     src/dataset.cpp
+    src/csv.cpp
+    src/io_util.cpp
+    src/outputs.cpp
   DEPS proprio::core)
 
 # The simulator (proprio::sim) and the evaluation tools (proprio::eval) live in sub-folders.

@@ -1,0 +1,83 @@
+#include "io_util.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace proprio::data::detail {
+
+bool normaliseQuaternion(Quat& q) {
+  const double n2 = q.squaredNorm();
+  if (!(n2 > 0.0)) return false;
+  if (std::abs(std::sqrt(n2) - 1.0) > kQuatNormTolerance) return false;
+  if (std::abs(n2 - 1.0) > 8.0 * std::numeric_limits<double>::epsilon()) q.normalize();
+  return true;
+}
+
+int HeaderSchema::require(const std::string& name) {
+  const int c = csv_.columnIndex(name);
+  if (c < 0) throw csv_.missingColumn("missing column '" + name + "'");
+  markUsed(c);
+  return c;
+}
+
+int HeaderSchema::optional(const std::string& name) {
+  const int c = csv_.columnIndex(name);
+  if (c >= 0) markUsed(c);
+  return c;
+}
+
+std::array<int, 3> HeaderSchema::requireBlock(const std::array<std::string, 3>& names) {
+  return {require(names[0]), require(names[1]), require(names[2])};
+}
+
+std::array<int, 3> HeaderSchema::optionalBlock(const std::array<std::string, 3>& names) {
+  std::array<int, 3> idx{};
+  int present = -1;
+  for (std::size_t i = 0; i < 3; ++i) {
+    idx[i] = optional(names[i]);
+    if (idx[i] >= 0 && present < 0) present = idx[i];
+  }
+  if (present < 0) return {-1, -1, -1};
+  for (std::size_t i = 0; i < 3; ++i)
+    if (idx[i] < 0)
+      throw csv_.headerError(ErrorKind::kMissingColumn, present,
+                             "column '" + csv_.columns()[static_cast<std::size_t>(present)] + "' needs '" + names[i] +
+                                 "' too (the columns " + names[0] + "," + names[1] + "," + names[2] +
+                                 " come together)");
+  return idx;
+}
+
+void HeaderSchema::rejectUnknown(const std::string& known) const {
+  for (std::size_t c = 0; c < used_.size(); ++c)
+    if (!used_[c])
+      throw csv_.headerError(ErrorKind::kUnknownColumn, static_cast<int>(c),
+                             "unknown column '" + csv_.columns()[c] + "' (expected " + known + ")");
+}
+
+Quat quaternionAt(const CsvFile& csv, std::size_t row, const std::array<int, 4>& wxyz) {
+  Quat q(csv.value(row, wxyz[0]), csv.value(row, wxyz[1]), csv.value(row, wxyz[2]), csv.value(row, wxyz[3]));
+  if (!normaliseQuaternion(q)) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "quaternion norm %.9g: expected a unit quaternion (|q| within %g of 1)", q.norm(),
+                  kQuatNormTolerance);
+    throw csv.errorAt(ErrorKind::kBadValue, row, wxyz[0], buf);
+  }
+  return q;
+}
+
+std::vector<double> timeColumn(const CsvFile& csv, int t_col) {
+  std::vector<double> t(csv.rows());
+  for (std::size_t r = 0; r < t.size(); ++r) t[r] = csv.value(r, t_col);
+  return t;
+}
+
+std::uint8_t flagAt(const CsvFile& csv, std::size_t row, int c) {
+  const double v = csv.value(row, c);
+  if (v == 0.0) return 0;
+  if (v == 1.0) return 1;
+  throw csv.errorAt(ErrorKind::kBadValue, row, c,
+                    "column '" + csv.columns()[static_cast<std::size_t>(c)] + "' is a flag: expected 0 or 1");
+}
+
+}  // namespace proprio::data::detail

@@ -1,0 +1,315 @@
+// Estimator output files (datasets/FORMAT.md, "Outputs").
+#include "proprio/datasets/outputs.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+
+#include "io_util.hpp"
+#include "proprio/core/atomic_output.hpp"
+#include "proprio/datasets/csv.hpp"
+
+namespace proprio::data {
+
+namespace {
+
+using Names3 = std::array<std::string, 3>;
+
+/// Optional Vec3 blocks of trajectory.csv in file order, with their member.
+struct TrajBlock {
+  Names3 names;
+  std::vector<Vec3> Trajectory::*member;
+};
+
+const std::array<TrajBlock, 7>& trajectoryOptionalBlocks() {
+  static const std::array<TrajBlock, 7> blocks{{
+      {{"bgx", "bgy", "bgz"}, &Trajectory::gyro_bias},
+      {{"bax", "bay", "baz"}, &Trajectory::acc_bias},
+      {{"var_px", "var_py", "var_pz"}, &Trajectory::var_p},
+      {{"var_vx", "var_vy", "var_vz"}, &Trajectory::var_v},
+      {{"var_thx", "var_thy", "var_thz"}, &Trajectory::var_theta},
+      {{"var_bgx", "var_bgy", "var_bgz"}, &Trajectory::var_gyro_bias},
+      {{"var_bax", "var_bay", "var_baz"}, &Trajectory::var_acc_bias},
+  }};
+  return blocks;
+}
+
+void requireSize(std::size_t got, std::size_t n, const char* what, const std::filesystem::path& path) {
+  if (got != n)
+    throw std::invalid_argument(path.string() + ": " + what + " has " + std::to_string(got) + " entries, expected " +
+                                std::to_string(n));
+}
+
+void checkTrajectory(const Trajectory& traj, const std::filesystem::path& path) {
+  const std::size_t n = traj.size();
+  requireSize(traj.p_w_b.size(), n, "p_w_b", path);
+  requireSize(traj.q_w_b.size(), n, "q_w_b", path);
+  requireSize(traj.v_w_b.size(), n, "v_w_b", path);
+  for (const auto& b : trajectoryOptionalBlocks()) {
+    const auto& v = traj.*(b.member);
+    if (!v.empty()) requireSize(v.size(), n, b.names[0].c_str(), path);
+  }
+}
+
+void put(CsvWriter& w, const Vec3& v) {
+  w.field(v.x());
+  w.field(v.y());
+  w.field(v.z());
+}
+
+std::string fileLabel(const std::filesystem::path& path) { return path.string(); }
+
+}  // namespace
+
+void Trajectory::reserve(std::size_t n, bool with_biases, bool with_covariance) {
+  t.reserve(n);
+  p_w_b.reserve(n);
+  q_w_b.reserve(n);
+  v_w_b.reserve(n);
+  if (with_biases) {
+    gyro_bias.reserve(n);
+    acc_bias.reserve(n);
+  }
+  if (with_covariance) {
+    var_p.reserve(n);
+    var_v.reserve(n);
+    var_theta.reserve(n);
+    if (with_biases) {
+      var_gyro_bias.reserve(n);
+      var_acc_bias.reserve(n);
+    }
+  }
+}
+
+// ------------------------------------------------------------------------------------------------
+// trajectory.csv and .tum
+// ------------------------------------------------------------------------------------------------
+void writeTrajectoryCsv(const Trajectory& traj, const std::filesystem::path& path) {
+  checkTrajectory(traj, path);
+  std::vector<std::string> cols{"t", "px", "py", "pz", "qw", "qx", "qy", "qz", "vx", "vy", "vz"};
+  std::vector<const std::vector<Vec3>*> extra;
+  for (const auto& b : trajectoryOptionalBlocks()) {
+    if ((traj.*(b.member)).empty()) continue;
+    cols.insert(cols.end(), b.names.begin(), b.names.end());
+    extra.push_back(&(traj.*(b.member)));
+  }
+  CsvWriter w(fileLabel(path), traj.size() * cols.size() * 22 + 256);
+  w.header(cols);
+  for (std::size_t k = 0; k < traj.size(); ++k) {
+    w.field(traj.t[k]);
+    put(w, traj.p_w_b[k]);
+    const Quat& q = traj.q_w_b[k];
+    w.field(q.w());
+    w.field(q.x());
+    w.field(q.y());
+    w.field(q.z());
+    put(w, traj.v_w_b[k]);
+    for (const auto* e : extra) put(w, (*e)[k]);
+    w.endRow();
+  }
+  writeFileAtomic(path, w.str());
+}
+
+void writeTrajectoryTum(const Trajectory& traj, const std::filesystem::path& path) {
+  checkTrajectory(traj, path);
+  CsvWriter w(fileLabel(path), traj.size() * 8 * 22 + 256, ' ');
+  for (std::size_t k = 0; k < traj.size(); ++k) {
+    w.field(traj.t[k]);
+    put(w, traj.p_w_b[k]);
+    const Quat& q = traj.q_w_b[k];
+    w.field(q.x());
+    w.field(q.y());
+    w.field(q.z());
+    w.field(q.w());
+    w.endRow();
+  }
+  writeFileAtomic(path, w.str());
+}
+
+Trajectory readTrajectoryCsv(const std::filesystem::path& path) {
+  CsvFile csv = CsvFile::open(path);
+  detail::HeaderSchema schema(csv);
+  const int t_col = schema.require("t");
+  const auto p = schema.requireBlock({"px", "py", "pz"});
+  const std::array<int, 4> q{schema.require("qw"), schema.require("qx"), schema.require("qy"), schema.require("qz")};
+  const auto v = schema.requireBlock({"vx", "vy", "vz"});
+  std::vector<std::array<int, 3>> extra_idx;
+  for (const auto& b : trajectoryOptionalBlocks()) extra_idx.push_back(schema.optionalBlock(b.names));
+  schema.rejectUnknown("t,px,py,pz,qw,qx,qy,qz,vx,vy,vz and the optional bias and var_ blocks");
+  csv.parseRows(t_col);
+
+  Trajectory traj;
+  traj.estimator = path.stem().string();
+  const std::size_t n = csv.rows();
+  traj.t = detail::timeColumn(csv, t_col);
+  traj.p_w_b.resize(n);
+  traj.q_w_b.resize(n);
+  traj.v_w_b.resize(n);
+  for (std::size_t r = 0; r < n; ++r) {
+    traj.p_w_b[r] = detail::vec3At(csv, r, p);
+    traj.q_w_b[r] = detail::quaternionAt(csv, r, q);
+    traj.v_w_b[r] = detail::vec3At(csv, r, v);
+  }
+  const auto& blocks = trajectoryOptionalBlocks();
+  for (std::size_t b = 0; b < blocks.size(); ++b) {
+    if (extra_idx[b][0] < 0) continue;
+    auto& dst = traj.*(blocks[b].member);
+    dst.resize(n);
+    for (std::size_t r = 0; r < n; ++r) dst[r] = detail::vec3At(csv, r, extra_idx[b]);
+    if (b >= 2) {  // variances
+      for (std::size_t r = 0; r < n; ++r)
+        for (int i = 0; i < 3; ++i)
+          if (dst[r][i] < 0.0)
+            throw csv.errorAt(ErrorKind::kBadValue, r, extra_idx[b][static_cast<std::size_t>(i)],
+                              "variance '" + blocks[b].names[static_cast<std::size_t>(i)] + "' is negative");
+    }
+  }
+  return traj;
+}
+
+// ------------------------------------------------------------------------------------------------
+// contacts.csv (estimates)
+// ------------------------------------------------------------------------------------------------
+void writeContactsCsv(const ContactEstimates& c, const std::filesystem::path& path) {
+  const std::size_t n = c.size();
+  const auto nf = static_cast<Eigen::Index>(c.feet.size());
+  const auto nn = static_cast<Eigen::Index>(n);
+  if (c.alpha.rows() != nf || c.alpha.cols() != nn)
+    throw std::invalid_argument(path.string() + ": alpha must be feet x samples");
+  if (c.force_norm.rows() != nf || c.force_norm.cols() != nn)
+    throw std::invalid_argument(path.string() + ": force_norm must be feet x samples");
+  const bool with_weight = c.weight.size() != 0;
+  if (with_weight && (c.weight.rows() != nf || c.weight.cols() != nn))
+    throw std::invalid_argument(path.string() + ": weight must be feet x samples or empty");
+  std::vector<std::string> cols{"t"};
+  for (const auto& f : c.feet) {
+    cols.push_back(f + ".alpha");
+    cols.push_back(f + ".force");
+    if (with_weight) cols.push_back(f + ".weight");
+  }
+  CsvWriter w(fileLabel(path), n * cols.size() * 20 + 256);
+  w.header(cols);
+  for (Eigen::Index k = 0; k < nn; ++k) {
+    w.field(c.t[static_cast<std::size_t>(k)]);
+    for (Eigen::Index f = 0; f < nf; ++f) {
+      w.field(static_cast<long long>(c.alpha(f, k) != 0 ? 1 : 0));
+      w.field(c.force_norm(f, k));
+      if (with_weight) w.field(c.weight(f, k));
+    }
+    w.endRow();
+  }
+  writeFileAtomic(path, w.str());
+}
+
+ContactEstimates readContactsCsv(const std::filesystem::path& path) {
+  CsvFile csv = CsvFile::open(path);
+  detail::HeaderSchema schema(csv);
+  const int t_col = schema.require("t");
+  // Feet in the order of their first column; suffixes .alpha, .force and the optional .weight.
+  struct FootCols {
+    std::string name;
+    int first = -1;
+    int alpha = -1, force = -1, weight = -1;
+  };
+  std::vector<FootCols> feet;
+  for (int c = 0; c < csv.numColumns(); ++c) {
+    if (c == t_col) continue;
+    const std::string& col = csv.columns()[static_cast<std::size_t>(c)];
+    const auto dot = col.rfind('.');
+    const std::string foot = dot == std::string::npos ? std::string() : col.substr(0, dot);
+    const std::string suffix = dot == std::string::npos ? std::string() : col.substr(dot + 1);
+    if (foot.empty() || (suffix != "alpha" && suffix != "force" && suffix != "weight"))
+      throw csv.headerError(ErrorKind::kUnknownColumn, c,
+                            "unknown column '" + col + "' (expected <foot>.alpha, <foot>.force or <foot>.weight)");
+    auto it = std::find_if(feet.begin(), feet.end(), [&](const FootCols& f) { return f.name == foot; });
+    if (it == feet.end()) {
+      feet.push_back({foot, c});
+      it = feet.end() - 1;
+    }
+    (suffix == "alpha" ? it->alpha : suffix == "force" ? it->force : it->weight) = c;
+    schema.markUsed(c);
+  }
+  if (feet.empty()) throw csv.missingColumn("no foot columns: expected <foot>.alpha,<foot>.force per foot");
+  const bool with_weight = feet.front().weight >= 0;
+  for (const auto& f : feet) {
+    if (f.alpha < 0) throw csv.headerError(ErrorKind::kMissingColumn, f.first, "foot '" + f.name + "' has no '" + f.name + ".alpha' column");
+    if (f.force < 0) throw csv.headerError(ErrorKind::kMissingColumn, f.first, "foot '" + f.name + "' has no '" + f.name + ".force' column");
+    if ((f.weight >= 0) != with_weight)
+      throw csv.headerError(ErrorKind::kMissingColumn, f.first,
+                            "'.weight' columns must be given for every foot or for none (foot '" + f.name + "')");
+  }
+  csv.parseRows(t_col);
+
+  ContactEstimates out;
+  const auto nf = static_cast<Eigen::Index>(feet.size());
+  const auto nn = static_cast<Eigen::Index>(csv.rows());
+  for (const auto& f : feet) out.feet.push_back(f.name);
+  out.t = detail::timeColumn(csv, t_col);
+  out.alpha.resize(nf, nn);
+  out.force_norm.resize(nf, nn);
+  if (with_weight) out.weight.resize(nf, nn);
+  for (Eigen::Index k = 0; k < nn; ++k) {
+    const auto r = static_cast<std::size_t>(k);
+    for (Eigen::Index i = 0; i < nf; ++i) {
+      const FootCols& f = feet[static_cast<std::size_t>(i)];
+      out.alpha(i, k) = detail::flagAt(csv, r, f.alpha);
+      out.force_norm(i, k) = csv.value(r, f.force);
+      if (with_weight) {
+        const double wv = csv.value(r, f.weight);
+        if (wv < 0.0 || wv > 1.0)
+          throw csv.errorAt(ErrorKind::kBadValue, r, f.weight, "'" + f.name + ".weight' is a probability: expected a value in [0, 1]");
+        out.weight(i, k) = wv;
+      }
+    }
+  }
+  return out;
+}
+
+// ------------------------------------------------------------------------------------------------
+// legodom.csv
+// ------------------------------------------------------------------------------------------------
+void writeLegOdometryCsv(const LegOdometryLog& lo, const std::filesystem::path& path) {
+  const std::size_t n = lo.size();
+  requireSize(lo.v_b.size(), n, "v_b", path);
+  requireSize(lo.v_w.size(), n, "v_w", path);
+  requireSize(lo.n_stance.size(), n, "n_stance", path);
+  CsvWriter w(fileLabel(path), n * 8 * 22 + 256);
+  w.header({"t", "vx_b", "vy_b", "vz_b", "vx_w", "vy_w", "vz_w", "n_stance"});
+  for (std::size_t k = 0; k < n; ++k) {
+    w.field(lo.t[k]);
+    put(w, lo.v_b[k]);
+    put(w, lo.v_w[k]);
+    w.field(static_cast<long long>(lo.n_stance[k]));
+    w.endRow();
+  }
+  writeFileAtomic(path, w.str());
+}
+
+LegOdometryLog readLegOdometryCsv(const std::filesystem::path& path) {
+  CsvFile csv = CsvFile::open(path);
+  detail::HeaderSchema schema(csv);
+  const int t_col = schema.require("t");
+  const auto vb = schema.requireBlock({"vx_b", "vy_b", "vz_b"});
+  const auto vw = schema.requireBlock({"vx_w", "vy_w", "vz_w"});
+  const int ns = schema.require("n_stance");
+  schema.rejectUnknown("t,vx_b,vy_b,vz_b,vx_w,vy_w,vz_w,n_stance");
+  csv.parseRows(t_col);
+  LegOdometryLog lo;
+  const std::size_t n = csv.rows();
+  lo.t = detail::timeColumn(csv, t_col);
+  lo.v_b.resize(n);
+  lo.v_w.resize(n);
+  lo.n_stance.resize(n);
+  for (std::size_t r = 0; r < n; ++r) {
+    lo.v_b[r] = detail::vec3At(csv, r, vb);
+    lo.v_w[r] = detail::vec3At(csv, r, vw);
+    const double s = csv.value(r, ns);
+    if (!(s >= 0.0) || s != std::floor(s) || s > 1e6)
+      throw csv.errorAt(ErrorKind::kBadValue, r, ns, "'n_stance' is a count: expected a non-negative integer");
+    lo.n_stance[r] = static_cast<int>(s);
+  }
+  return lo;
+}
+
+}  // namespace proprio::data

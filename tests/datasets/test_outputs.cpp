@@ -1,0 +1,255 @@
+// Output files: trajectory.csv / .tum, contacts.csv (estimates), legodom.csv. Round trips are
+// bit-identical; the readers are strict.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "proprio/core/error.hpp"
+#include "proprio/datasets/outputs.hpp"
+
+namespace fs = std::filesystem;
+using namespace proprio;
+using namespace proprio::data;
+
+namespace {
+
+fs::path tempDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("proprio_test_outputs_" + std::to_string(::getpid())) / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void spit(const fs::path& p, const std::string& s) {
+  std::ofstream out(p, std::ios::binary);
+  out << s;
+}
+
+bool bitEqual(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+void expectBitEqual(const Vec3& a, const Vec3& b) {
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(bitEqual(a[i], b[i])) << a[i] << " vs " << b[i];
+}
+
+Trajectory randomTrajectory(std::size_t n, bool full, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> N(0.0, 1.0);
+  std::uniform_real_distribution<double> U(1e-9, 1e-2);
+  auto rv = [&] { return Vec3(N(rng), N(rng), N(rng)); };
+  Trajectory tr;
+  tr.estimator = "filter";
+  double t = 12.3456789;
+  for (std::size_t k = 0; k < n; ++k) {
+    t += 0.001 + 1e-7 * U(rng);
+    tr.t.push_back(t);
+    tr.p_w_b.push_back(rv() * 10.0);
+    tr.q_w_b.push_back(Quat(N(rng), N(rng), N(rng), N(rng)).normalized());
+    tr.v_w_b.push_back(rv());
+    if (full) {
+      tr.gyro_bias.push_back(rv() * 1e-3);
+      tr.acc_bias.push_back(rv() * 1e-2);
+      tr.var_p.push_back(Vec3(U(rng), U(rng), U(rng)));
+      tr.var_v.push_back(Vec3(U(rng), U(rng), U(rng)));
+      tr.var_theta.push_back(Vec3(U(rng), U(rng), U(rng)));
+      tr.var_gyro_bias.push_back(Vec3(U(rng), U(rng), U(rng)));
+      tr.var_acc_bias.push_back(Vec3(U(rng), U(rng), U(rng)));
+    }
+  }
+  return tr;
+}
+
+void expectSameTrajectory(const Trajectory& a, const Trajectory& b) {
+  ASSERT_EQ(a.size(), b.size());
+  auto same = [](const std::vector<Vec3>& x, const std::vector<Vec3>& y) {
+    ASSERT_EQ(x.size(), y.size());
+    for (std::size_t k = 0; k < x.size(); ++k) expectBitEqual(x[k], y[k]);
+  };
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    EXPECT_TRUE(bitEqual(a.t[k], b.t[k]));
+    EXPECT_TRUE(bitEqual(a.q_w_b[k].w(), b.q_w_b[k].w()));
+    expectBitEqual(a.q_w_b[k].vec(), b.q_w_b[k].vec());
+  }
+  same(a.p_w_b, b.p_w_b);
+  same(a.v_w_b, b.v_w_b);
+  same(a.gyro_bias, b.gyro_bias);
+  same(a.acc_bias, b.acc_bias);
+  same(a.var_p, b.var_p);
+  same(a.var_v, b.var_v);
+  same(a.var_theta, b.var_theta);
+  same(a.var_gyro_bias, b.var_gyro_bias);
+  same(a.var_acc_bias, b.var_acc_bias);
+}
+
+template <typename F>
+InputError expectInputError(F&& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "no InputError thrown";
+  return InputError(ErrorKind::kIo, "", 0, 0, "none");
+}
+
+}  // namespace
+
+TEST(Outputs, TrajectoryRoundTripIsBitIdentical) {
+  const fs::path d = tempDir("traj");
+  for (bool full : {false, true}) {
+    const Trajectory tr = randomTrajectory(500, full, full ? 7u : 3u);
+    writeTrajectoryCsv(tr, d / "trajectory.csv");
+    const Trajectory back = readTrajectoryCsv(d / "trajectory.csv");
+    expectSameTrajectory(tr, back);
+    EXPECT_EQ(back.estimator, "trajectory");
+    // Writing what was read gives the same bytes.
+    const std::string first = slurp(d / "trajectory.csv");
+    writeTrajectoryCsv(back, d / "trajectory.csv");
+    EXPECT_EQ(first, slurp(d / "trajectory.csv"));
+  }
+}
+
+TEST(Outputs, TrajectoryHeaderListsOnlyPresentBlocks) {
+  const fs::path d = tempDir("traj_header");
+  Trajectory tr = randomTrajectory(3, false, 1);
+  tr.var_p = {Vec3(1, 2, 3), Vec3(1, 2, 3), Vec3(1, 2, 3)};
+  writeTrajectoryCsv(tr, d / "trajectory.csv");
+  const std::string text = slurp(d / "trajectory.csv");
+  EXPECT_EQ(text.substr(0, text.find('\n')), "t,px,py,pz,qw,qx,qy,qz,vx,vy,vz,var_px,var_py,var_pz");
+  const Trajectory back = readTrajectoryCsv(d / "trajectory.csv");
+  EXPECT_TRUE(back.gyro_bias.empty());
+  EXPECT_TRUE(back.var_v.empty());
+  ASSERT_EQ(back.var_p.size(), 3u);
+  EXPECT_EQ(back.var_p[2], Vec3(1, 2, 3));
+}
+
+TEST(Outputs, TumLayout) {
+  const fs::path d = tempDir("tum");
+  Trajectory tr;
+  tr.t = {1.5, 2.0};
+  tr.p_w_b = {Vec3(1, 2, 3), Vec3(4, 5, 6)};
+  tr.q_w_b = {Quat(1, 0, 0, 0), Quat(0.5, 0.5, 0.5, 0.5)};
+  tr.v_w_b = {Vec3::Zero(), Vec3::Zero()};
+  writeTrajectoryTum(tr, d / "trajectory.tum");
+  EXPECT_EQ(slurp(d / "trajectory.tum"), "1.5 1 2 3 0 0 0 1\n2 4 5 6 0.5 0.5 0.5 0.5\n");
+}
+
+TEST(Outputs, ContactsRoundTrip) {
+  const fs::path d = tempDir("contacts");
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  for (bool with_weight : {false, true}) {
+    ContactEstimates c;
+    c.feet = {"LF", "RF", "LH", "RH"};
+    const int n = 200;
+    c.alpha.resize(4, n);
+    c.force_norm.resize(4, n);
+    if (with_weight) c.weight.resize(4, n);
+    for (int k = 0; k < n; ++k) {
+      c.t.push_back(0.002 * k + 1.0 / 3.0);
+      for (int f = 0; f < 4; ++f) {
+        c.alpha(f, k) = U(rng) > 0.5 ? 1 : 0;
+        c.force_norm(f, k) = 400.0 * U(rng);
+        if (with_weight) c.weight(f, k) = U(rng);
+      }
+    }
+    writeContactsCsv(c, d / "contacts.csv");
+    const std::string text = slurp(d / "contacts.csv");
+    EXPECT_EQ(text.substr(0, text.find('\n')),
+              with_weight ? "t,LF.alpha,LF.force,LF.weight,RF.alpha,RF.force,RF.weight,LH.alpha,LH.force,LH.weight,"
+                            "RH.alpha,RH.force,RH.weight"
+                          : "t,LF.alpha,LF.force,RF.alpha,RF.force,LH.alpha,LH.force,RH.alpha,RH.force");
+    const ContactEstimates b = readContactsCsv(d / "contacts.csv");
+    EXPECT_EQ(b.feet, c.feet);
+    EXPECT_EQ(b.t, c.t);
+    EXPECT_TRUE(b.alpha == c.alpha);
+    EXPECT_TRUE(b.force_norm == c.force_norm);
+    EXPECT_EQ(b.weight.size(), c.weight.size());
+    if (with_weight) {
+      EXPECT_TRUE(b.weight == c.weight);
+    }
+  }
+}
+
+TEST(Outputs, LegOdometryRoundTrip) {
+  const fs::path d = tempDir("legodom");
+  LegOdometryLog lo;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> N(0.0, 0.3);
+  for (int k = 0; k < 300; ++k) {
+    lo.t.push_back(100.0 + 0.001 * k);
+    lo.v_b.emplace_back(N(rng), N(rng), N(rng));
+    lo.v_w.emplace_back(N(rng), N(rng), N(rng));
+    lo.n_stance.push_back(k % 5);
+  }
+  writeLegOdometryCsv(lo, d / "legodom.csv");
+  const LegOdometryLog b = readLegOdometryCsv(d / "legodom.csv");
+  EXPECT_EQ(b.t, lo.t);
+  EXPECT_EQ(b.n_stance, lo.n_stance);
+  ASSERT_EQ(b.v_b.size(), lo.v_b.size());
+  for (std::size_t k = 0; k < lo.size(); ++k) {
+    expectBitEqual(b.v_b[k], lo.v_b[k]);
+    expectBitEqual(b.v_w[k], lo.v_w[k]);
+  }
+}
+
+TEST(Outputs, WriterRefusesNonFinite) {
+  const fs::path d = tempDir("nonfinite");
+  Trajectory tr = randomTrajectory(4, false, 2);
+  tr.v_w_b[2].y() = std::numeric_limits<double>::quiet_NaN();
+  const InputError e = expectInputError([&] { writeTrajectoryCsv(tr, d / "trajectory.csv"); });
+  EXPECT_EQ(e.kind(), ErrorKind::kNonFinite);
+  EXPECT_EQ(e.line(), 4);  // header, then rows 0, 1, 2
+  EXPECT_FALSE(fs::exists(d / "trajectory.csv"));
+}
+
+TEST(Outputs, StrictReaders) {
+  const fs::path d = tempDir("strict");
+  struct Case {
+    std::string name;
+    std::string text;
+    int which;  // 0 trajectory, 1 contacts, 2 legodom
+    ErrorKind kind;
+    int line, column;
+  };
+  const std::string th = "t,px,py,pz,qw,qx,qy,qz,vx,vy,vz\n";
+  const std::vector<Case> cases = {
+      {"traj_bad_quat", th + "0,0,0,0,1,0,0,0,0,0,0\n1,0,0,0,0.9,0,0,0,0,0,0\n", 0, ErrorKind::kBadValue, 3, 9},
+      {"traj_partial_block", "t,px,py,pz,qw,qx,qy,qz,vx,vy,vz,bgx,bgy\n", 0, ErrorKind::kMissingColumn, 1, 33},
+      {"traj_unknown", "t,px,py,pz,qw,qx,qy,qz,vx,vy,vz,foo\n", 0, ErrorKind::kUnknownColumn, 1, 33},
+      {"traj_missing_v", "t,px,py,pz,qw,qx,qy,qz\n", 0, ErrorKind::kMissingColumn, 1, 1},
+      {"traj_neg_var", "t,px,py,pz,qw,qx,qy,qz,vx,vy,vz,var_px,var_py,var_pz\n0,0,0,0,1,0,0,0,0,0,0,1,-2,3\n", 0,
+       ErrorKind::kBadValue, 2, 25},
+      {"traj_time", th + "0,0,0,0,1,0,0,0,0,0,0\n0,0,0,0,1,0,0,0,0,0,0\n", 0, ErrorKind::kTimeNotIncreasing, 3, 1},
+      {"contacts_flag", "t,LF.alpha,LF.force\n0,1,10\n1,2,10\n", 1, ErrorKind::kBadValue, 3, 3},
+      {"contacts_no_force", "t,LF.alpha,LF.force,RF.alpha\n", 1, ErrorKind::kMissingColumn, 1, 21},
+      {"contacts_bad_suffix", "t,LF.alpha,LF.forces\n", 1, ErrorKind::kUnknownColumn, 1, 12},
+      {"contacts_weight_range", "t,LF.alpha,LF.force,LF.weight\n0,1,10,1.5\n", 1, ErrorKind::kBadValue, 2, 8},
+      {"legodom_nstance", "t,vx_b,vy_b,vz_b,vx_w,vy_w,vz_w,n_stance\n0,0,0,0,0,0,0,2.5\n", 2, ErrorKind::kBadValue, 2, 15},
+      {"legodom_nan", "t,vx_b,vy_b,vz_b,vx_w,vy_w,vz_w,n_stance\n0,0,nan,0,0,0,0,2\n", 2, ErrorKind::kNonFinite, 2, 5},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const fs::path p = d / (c.name + ".csv");
+    spit(p, c.text);
+    const InputError e = expectInputError([&] {
+      if (c.which == 0) readTrajectoryCsv(p);
+      if (c.which == 1) readContactsCsv(p);
+      if (c.which == 2) readLegOdometryCsv(p);
+    });
+    EXPECT_EQ(e.kind(), c.kind) << e.what();
+    EXPECT_EQ(e.file(), p.string());
+    EXPECT_EQ(e.line(), c.line) << e.what();
+    EXPECT_EQ(e.column(), c.column) << e.what();
+  }
+}
