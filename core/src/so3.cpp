@@ -33,32 +33,36 @@ Mat3 expSO3(const Vec3& phi) {
     a = 1.0 - theta2 / 6.0;
     b = 0.5 - theta2 / 24.0;
   } else {
+    const double s_half = std::sin(0.5 * theta);
     a = std::sin(theta) / theta;
-    b = (1.0 - std::cos(theta)) / theta2;
+    b = 2.0 * s_half * s_half / theta2;  // (1 - cos θ)/θ² without the cancellation
   }
   return Mat3::Identity() + a * S + b * S * S;
 }
 
 Vec3 logSO3(const Mat3& R) {
-  const double cos_theta = std::clamp(0.5 * (R.trace() - 1.0), -1.0, 1.0);
-  const double theta = std::acos(cos_theta);
-  const Vec3 w = vex(R);  // = sin(theta) * axis
+  // The angle from atan2(sin, cos), with sin θ = |vex(R)| and cos θ from the trace: acos of the
+  // trace alone loses half the digits near 0 and near π, and dividing by sin(acos(..)) there
+  // amplified that error to ~1e-5 rad at θ = π - 5e-6.
+  const Vec3 w = vex(R);  // = sin(θ) * axis
+  const double sin_theta = w.norm();
+  const double cos_theta = 0.5 * (R.trace() - 1.0);
+  const double theta = std::atan2(sin_theta, cos_theta);
   if (theta < kSmallAngle) {
     // R ≈ I + S(phi) + S(phi)^2/2: the skew part gives phi to second order.
     return w;
   }
-  if (kPi - theta < 1e-6) {
-    // Near π, sin θ → 0: take the axis from the symmetric part, R + I ≈ 2 a a^T.
-    const Mat3 B = 0.5 * (R + Mat3::Identity());
-    int k = 0;
-    B.diagonal().maxCoeff(&k);
-    Vec3 axis = B.col(k) / std::sqrt(std::max(B(k, k), 1e-300));
-    axis.normalize();
-    // Fix the sign with the (small) skew part when it is informative.
-    if (axis.dot(w) < 0.0) axis = -axis;
-    return theta * axis;
-  }
-  return (theta / std::sin(theta)) * w;
+  if (cos_theta >= 0.0) return (theta / sin_theta) * w;
+  // θ in (π/2, π]: the skew part is small and loses relative accuracy; take the axis from the
+  // symmetric part, P(R) = cos θ I + (1 - cos θ) a a^T, which is well conditioned here, and its
+  // sign from the skew part (either sign is right at θ = π).
+  const Mat3 aaT = (symmetricPart(R) - cos_theta * Mat3::Identity()) / (1.0 - cos_theta);
+  int k = 0;
+  aaT.diagonal().maxCoeff(&k);
+  Vec3 axis = aaT.col(k) / std::sqrt(std::max(aaT(k, k), 1e-300));
+  axis.normalize();
+  if (axis.dot(w) < 0.0) axis = -axis;
+  return theta * axis;
 }
 
 Mat3 rightJacobianSO3(const Vec3& phi) {
@@ -68,7 +72,10 @@ Mat3 rightJacobianSO3(const Vec3& phi) {
   if (theta < 1e-5) {
     return Mat3::Identity() - 0.5 * S + (1.0 / 6.0) * S * S;
   }
-  return Mat3::Identity() - ((1.0 - std::cos(theta)) / theta2) * S +
+  // 1 - cos θ as 2 sin²(θ/2): the plain difference cancels and, multiplied by S(phi) (size θ),
+  // gave an error of ~1e-16/θ (1e-11 at θ = 1e-5).
+  const double s_half = std::sin(0.5 * theta);
+  return Mat3::Identity() - (2.0 * s_half * s_half / theta2) * S +
          ((theta - std::sin(theta)) / (theta2 * theta)) * S * S;
 }
 
@@ -79,7 +86,8 @@ Mat3 rightJacobianInverseSO3(const Vec3& phi) {
   if (theta < 1e-5) {
     return Mat3::Identity() + 0.5 * S + (1.0 / 12.0) * S * S;
   }
-  const double c = 1.0 / theta2 - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta));
+  // (1 + cos θ)/sin θ written as cot(θ/2): the plain form cancels near θ = π (error ~1e-16/(π - θ)).
+  const double c = 1.0 / theta2 - std::cos(0.5 * theta) / (2.0 * theta * std::sin(0.5 * theta));
   return Mat3::Identity() + 0.5 * S + c * S * S;
 }
 

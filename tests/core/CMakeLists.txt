@@ -1,0 +1,10 @@
+# proprio::core: SO(3), IMU, robot model, leg kinematics and dynamics, loader, errors, atomic output.
+proprio_test(NAME test_core
+  SOURCES
+    test_so3.cpp
+    test_robot_model.cpp
+    test_leg_dynamics.cpp
+    test_robot_loader.cpp
+    test_atomic_output.cpp
+  DEPS proprio::core
+  TIMEOUT 120)
