@@ -5,6 +5,10 @@ proprio_library(NAME datasets
     src/csv.cpp
     src/io_util.cpp
     src/outputs.cpp
+    src/reader.cpp
+    src/writer.cpp
+    src/summary.cpp
+    src/playback.cpp
   DEPS proprio::core)
 
 # The simulator (proprio::sim) and the evaluation tools (proprio::eval) live in sub-folders.

@@ -261,6 +261,11 @@ std::string CsvWriter::take() {
   return out;
 }
 
+void CsvWriter::clear() {
+  len_ = 0;
+  line_begin_ = 0;
+}
+
 void appendShortest(std::string& out, double v) {
   char buf[40];
   const auto res = std::to_chars(buf, buf + sizeof buf, v);

@@ -16,7 +16,10 @@ bool normaliseQuaternion(Quat& q) {
 
 int HeaderSchema::require(const std::string& name) {
   const int c = csv_.columnIndex(name);
-  if (c < 0) throw csv_.missingColumn("missing column '" + name + "'");
+  if (c < 0) {
+    recordMissing(csv_.missingColumn("missing column '" + name + "'"));
+    return -1;
+  }
   markUsed(c);
   return c;
 }
@@ -40,19 +43,22 @@ std::array<int, 3> HeaderSchema::optionalBlock(const std::array<std::string, 3>&
   }
   if (present < 0) return {-1, -1, -1};
   for (std::size_t i = 0; i < 3; ++i)
-    if (idx[i] < 0)
-      throw csv_.headerError(ErrorKind::kMissingColumn, present,
-                             "column '" + csv_.columns()[static_cast<std::size_t>(present)] + "' needs '" + names[i] +
-                                 "' too (the columns " + names[0] + "," + names[1] + "," + names[2] +
-                                 " come together)");
+    if (idx[i] < 0) {
+      recordMissing(csv_.headerError(ErrorKind::kMissingColumn, present,
+                                     "column '" + csv_.columns()[static_cast<std::size_t>(present)] + "' needs '" +
+                                         names[i] + "' too (the columns " + names[0] + "," + names[1] + "," +
+                                         names[2] + " come together)"));
+      return {-1, -1, -1};
+    }
   return idx;
 }
 
-void HeaderSchema::rejectUnknown(const std::string& known) const {
+void HeaderSchema::check(const std::string& known) const {
   for (std::size_t c = 0; c < used_.size(); ++c)
     if (!used_[c])
       throw csv_.headerError(ErrorKind::kUnknownColumn, static_cast<int>(c),
                              "unknown column '" + csv_.columns()[c] + "' (expected " + known + ")");
+  if (missing_) throw *missing_;
 }
 
 Quat quaternionAt(const CsvFile& csv, std::size_t row, const std::array<int, 4>& wxyz) {

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,28 +20,35 @@ inline constexpr double kQuatNormTolerance = 1e-3;
 /// kQuatNormTolerance or q is zero.
 bool normaliseQuaternion(Quat& q);
 
-/// Column bookkeeping for one header: which columns a reader consumed. Anything left over is
-/// reported as kUnknownColumn at its header position.
+/// Column bookkeeping for one header: which columns a reader consumed. check() reports, in this
+/// order, a column nothing consumed (kUnknownColumn at its header position) and then the first
+/// missing column recorded by require()/optionalBlock() (kMissingColumn), so that a misspelt
+/// column is reported as unknown rather than as the column it was meant to be.
 class HeaderSchema {
  public:
   explicit HeaderSchema(const CsvFile& csv) : csv_(csv), used_(static_cast<std::size_t>(csv.numColumns()), false) {}
 
-  /// Index of a required column; kMissingColumn when absent.
+  /// Index of a required column; -1 when absent (recorded for check()).
   int require(const std::string& name);
   /// Index of an optional column, or -1.
   int optional(const std::string& name);
-  /// Three columns that are required together: kMissingColumn when any is absent.
+  /// Three columns that are required together (absent ones recorded for check()).
   std::array<int, 3> requireBlock(const std::array<std::string, 3>& names);
-  /// Three columns present all together or not at all ({-1, -1, -1}); kMissingColumn at the
-  /// position of a present one when only some are there.
+  /// Three columns present all together or not at all ({-1, -1, -1}); when only some are there
+  /// check() reports kMissingColumn at the position of a present one.
   std::array<int, 3> optionalBlock(const std::array<std::string, 3>& names);
   void markUsed(int c) { used_.at(static_cast<std::size_t>(c)) = true; }
-  /// Throws kUnknownColumn at the first column nothing consumed; `known` lists what is accepted.
-  void rejectUnknown(const std::string& known) const;
+  /// Throws kUnknownColumn at the first column nothing consumed (`known` lists what is
+  /// accepted), else the first recorded missing column.
+  void check(const std::string& known) const;
 
  private:
+  void recordMissing(InputError e) {
+    if (!missing_) missing_ = std::move(e);
+  }
   const CsvFile& csv_;
   std::vector<bool> used_;
+  std::optional<InputError> missing_;
 };
 
 /// Reads the Vec3 at columns idx of a row.

@@ -136,7 +136,7 @@ Trajectory readTrajectoryCsv(const std::filesystem::path& path) {
   const auto v = schema.requireBlock({"vx", "vy", "vz"});
   std::vector<std::array<int, 3>> extra_idx;
   for (const auto& b : trajectoryOptionalBlocks()) extra_idx.push_back(schema.optionalBlock(b.names));
-  schema.rejectUnknown("t,px,py,pz,qw,qx,qy,qz,vx,vy,vz and the optional bias and var_ blocks");
+  schema.check("t,px,py,pz,qw,qx,qy,qz,vx,vy,vz and the optional bias and var_ blocks");
   csv.parseRows(t_col);
 
   Trajectory traj;
@@ -230,6 +230,7 @@ ContactEstimates readContactsCsv(const std::filesystem::path& path) {
     (suffix == "alpha" ? it->alpha : suffix == "force" ? it->force : it->weight) = c;
     schema.markUsed(c);
   }
+  schema.check("");  // a missing 't'
   if (feet.empty()) throw csv.missingColumn("no foot columns: expected <foot>.alpha,<foot>.force per foot");
   const bool with_weight = feet.front().weight >= 0;
   for (const auto& f : feet) {
@@ -293,7 +294,7 @@ LegOdometryLog readLegOdometryCsv(const std::filesystem::path& path) {
   const auto vb = schema.requireBlock({"vx_b", "vy_b", "vz_b"});
   const auto vw = schema.requireBlock({"vx_w", "vy_w", "vz_w"});
   const int ns = schema.require("n_stance");
-  schema.rejectUnknown("t,vx_b,vy_b,vz_b,vx_w,vy_w,vz_w,n_stance");
+  schema.check("t,vx_b,vy_b,vz_b,vx_w,vy_w,vz_w,n_stance");
   csv.parseRows(t_col);
   LegOdometryLog lo;
   const std::size_t n = csv.rows();

@@ -89,8 +89,11 @@ class CsvWriter {
   void endRow();
   /// The text so far.
   std::string_view str() const { return {buf_.data(), len_}; }
-  /// Moves the text out (the writer is empty afterwards).
+  /// Moves the text out (the writer is empty afterwards; line numbers keep counting).
   std::string take();
+  /// Forgets the text so far (after it has been written out); line numbers keep counting.
+  void clear();
+  std::size_t sizeBytes() const { return len_; }
 
  private:
   void ensure(std::size_t n);

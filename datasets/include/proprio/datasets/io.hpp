@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "proprio/core/error.hpp"
 #include "proprio/datasets/dataset.hpp"
 
 namespace proprio::data {
@@ -15,8 +16,17 @@ namespace proprio::data {
 /// meta key, an unsupported version, a joint the URDF lacks or a URDF joint without columns, ...).
 Dataset readDataset(const std::filesystem::path& dir);
 
+/// Checks every file of a dataset folder independently (meta.yaml, then each CSV) and returns
+/// the first error of each file; empty when readDataset would succeed. For `proprio validate`.
+std::vector<InputError> validateDataset(const std::filesystem::path& dir);
+
 /// Writes a dataset atomically: into a staging folder next to `dir`, renamed when complete.
-/// Numbers are written with enough digits to read back bit-identical (shortest round trip).
+/// Numbers are written with enough digits to read back bit-identical (shortest round trip), and
+/// the same dataset always gives byte-identical files. Uses dataset.robot for the joint and leg
+/// names (loaded from the meta when null). A robot given by `robot_config` is copied into the new
+/// folder (robot.yaml and its URDF) when the source folder `dataset.dir` holds it. Refuses
+/// non-finite values and non-increasing time stamps (InputError naming the output file, row and
+/// column); streams of inconsistent sizes throw std::invalid_argument.
 void writeDataset(const Dataset& dataset, const std::filesystem::path& dir);
 
 /// Per-stream facts for `proprio validate`.
@@ -64,6 +74,7 @@ class SensorPlayback {
  private:
   const Dataset& ds_;
   std::size_t k_ = 0;      ///< next IMU index
+  std::size_t k_begin_ = 0;  ///< first IMU index in the common span
   std::size_t k_end_ = 0;  ///< one past the last IMU index in the common span
   std::size_t j_ = 0;      ///< joint index with t_joint[j] <= t < t_joint[j+1]
   Eigen::VectorXd q_, qd_, tau_;

@@ -1,0 +1,61 @@
+// SensorPlayback: IMU-rate frames with the joint state interpolated at the IMU time stamps.
+#include <algorithm>
+#include <new>
+
+#include "proprio/datasets/io.hpp"
+
+namespace proprio::data {
+
+SensorPlayback::SensorPlayback(const Dataset& dataset) : ds_(dataset) {
+  const auto& ti = ds_.imu.t;
+  const auto& tj = ds_.joints.t;
+  const auto nj = static_cast<Eigen::Index>(ds_.joints.q.rows());
+  q_.setZero(nj);
+  qd_.setZero(nj);
+  tau_.setZero(nj);
+  if (ti.empty() || tj.empty()) return;
+  const double t_begin = std::max(ti.front(), tj.front());
+  const double t_end = std::min(ti.back(), tj.back());
+  if (t_begin > t_end) return;
+  k_begin_ = static_cast<std::size_t>(std::lower_bound(ti.begin(), ti.end(), t_begin) - ti.begin());
+  k_end_ = static_cast<std::size_t>(std::upper_bound(ti.begin(), ti.end(), t_end) - ti.begin());
+  k_ = k_begin_;
+  j_ = 0;
+}
+
+std::size_t SensorPlayback::size() const { return k_end_ - k_begin_; }
+
+bool SensorPlayback::next(SensorFrame& frame) {
+  if (k_ >= k_end_) return false;
+  const double t = ds_.imu.t[k_];
+  const auto& tj = ds_.joints.t;
+  const std::size_t nj_samples = tj.size();
+  // Joint samples are strictly increasing and IMU times only grow: advance j_ monotonically so
+  // that tj[j_] <= t < tj[j_ + 1] (or j_ is the last sample and t equals it).
+  while (j_ + 1 < nj_samples && tj[j_ + 1] <= t) ++j_;
+  const auto j = static_cast<Eigen::Index>(j_);
+  if (j_ + 1 < nj_samples) {
+    // Linear interpolation: x(t) = (1 - a) x_j + a x_{j+1}, a = (t - t_j) / (t_{j+1} - t_j).
+    const double a = (t - tj[j_]) / (tj[j_ + 1] - tj[j_]);
+    const double b = 1.0 - a;
+    q_.noalias() = b * ds_.joints.q.col(j) + a * ds_.joints.q.col(j + 1);
+    qd_.noalias() = b * ds_.joints.qd.col(j) + a * ds_.joints.qd.col(j + 1);
+    tau_.noalias() = b * ds_.joints.tau.col(j) + a * ds_.joints.tau.col(j + 1);
+  } else {
+    q_ = ds_.joints.q.col(j);
+    qd_ = ds_.joints.qd.col(j);
+    tau_ = ds_.joints.tau.col(j);
+  }
+  frame.t = t;
+  frame.gyro = ds_.imu.gyro[k_];
+  frame.acc = ds_.imu.acc[k_];
+  // Re-seat the views (Eigen's documented way to change what a Map points at).
+  using VecMap = Eigen::Map<const Eigen::VectorXd>;
+  new (&frame.q) VecMap(q_.data(), q_.size());
+  new (&frame.qd) VecMap(qd_.data(), qd_.size());
+  new (&frame.tau) VecMap(tau_.data(), tau_.size());
+  ++k_;
+  return true;
+}
+
+}  // namespace proprio::data

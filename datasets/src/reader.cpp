@@ -1,0 +1,343 @@
+// Strict reader of dataset format v1 (datasets/FORMAT.md).
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <set>
+
+#include "io_util.hpp"
+#include "proprio/core/robot_loader.hpp"
+#include "proprio/core/yaml_util.hpp"
+#include "proprio/datasets/csv.hpp"
+#include "proprio/datasets/io.hpp"
+#include "reader_detail.hpp"
+
+namespace proprio::data {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void rejectUnknownKeys(const YAML::Node& map, const std::string& file, const std::set<std::string>& known,
+                       const std::string& where) {
+  for (auto it = map.begin(); it != map.end(); ++it) {
+    const std::string key = it->first.Scalar();
+    if (!known.count(key)) {
+      std::string list;
+      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+      throw yaml::errorAt(it->first, file, ErrorKind::kBadValue, "unknown key '" + key + "' in " + where + " (expected one of: " + list + ")");
+    }
+  }
+}
+
+std::string asString(const YAML::Node& node, const std::string& file, const std::string& what) {
+  if (!node.IsScalar()) throw yaml::errorAt(node, file, ErrorKind::kBadValue, "'" + what + "': expected a string");
+  return node.Scalar();
+}
+
+YAML::Node requireMap(const YAML::Node& parent, const std::string& key, const std::string& file) {
+  YAML::Node n = yaml::require(parent, key, file);
+  if (!n.IsMap()) throw yaml::errorAt(n, file, ErrorKind::kBadValue, "'" + key + "': expected a map");
+  return n;
+}
+
+}  // namespace
+
+namespace detail {
+
+DatasetMeta readMeta(const fs::path& meta_path) {
+  const std::string file = meta_path.string();
+  if (!fs::exists(meta_path)) throw InputError(ErrorKind::kIo, file, 0, 0, "required file missing");
+  const YAML::Node root = yaml::loadFile(meta_path);
+  if (root.IsNull() || !root.IsDefined())
+    throw InputError(ErrorKind::kEmptyFile, file, 1, 1, "empty meta.yaml: expected a map with format_version, robot, imu, terrain");
+  if (!root.IsMap()) throw yaml::errorAt(root, file, ErrorKind::kBadValue, "expected a map with format_version, robot, imu, terrain");
+  rejectUnknownKeys(root, file, {"format_version", "robot", "imu", "terrain", "segments", "description", "source"},
+                    "meta.yaml");
+  DatasetMeta meta;
+
+  const YAML::Node ver = yaml::require(root, "format_version", file);
+  meta.format_version = yaml::as<int>(ver, file, "format_version", "an integer");
+  if (meta.format_version != kFormatVersion)
+    throw yaml::errorAt(ver, file, ErrorKind::kUnsupportedVersion,
+                        "format_version " + std::to_string(meta.format_version) + " is not supported (this build reads " +
+                            std::to_string(kFormatVersion) + ")");
+
+  const YAML::Node robot = requireMap(root, "robot", file);
+  rejectUnknownKeys(robot, file, {"name", "config"}, "robot");
+  const bool has_name = robot["name"].IsDefined(), has_config = robot["config"].IsDefined();
+  if (has_name == has_config)
+    throw yaml::errorAt(robot, file, ErrorKind::kBadValue, "robot: expected exactly one of 'name' (a shipped robot) or 'config' (a robot.yaml)");
+  if (has_name) {
+    meta.robot = asString(robot["name"], file, "robot.name");
+    const auto names = shippedRobotNames();
+    if (std::find(names.begin(), names.end(), meta.robot) == names.end()) {
+      std::string known;
+      for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+      throw yaml::errorAt(robot["name"], file, ErrorKind::kBadValue, "unknown robot '" + meta.robot + "' (shipped robots: " + known + ")");
+    }
+  } else {
+    meta.robot_config = asString(robot["config"], file, "robot.config");
+    meta.robot.clear();
+    if (meta.robot_config.empty()) throw yaml::errorAt(robot["config"], file, ErrorKind::kBadValue, "robot.config: expected a path");
+  }
+
+  const YAML::Node imu = requireMap(root, "imu", file);
+  rejectUnknownKeys(imu, file, {"name", "position", "rotation_wxyz"}, "imu");
+  if (imu["name"].IsDefined()) meta.imu_name = asString(imu["name"], file, "imu.name");
+  double p[3];
+  yaml::asVec3(yaml::require(imu, "position", file), file, "imu.position", p);
+  meta.p_b_imu = Vec3(p[0], p[1], p[2]);
+  const YAML::Node rot = yaml::require(imu, "rotation_wxyz", file);
+  if (!rot.IsSequence() || rot.size() != 4)
+    throw yaml::errorAt(rot, file, ErrorKind::kBadValue, "'imu.rotation_wxyz': expected a list of 4 numbers [w, x, y, z]");
+  double qv[4];
+  for (std::size_t i = 0; i < 4; ++i) qv[i] = yaml::asFiniteDouble(rot[i], file, "imu.rotation_wxyz");
+  Quat q(qv[0], qv[1], qv[2], qv[3]);
+  if (!detail::normaliseQuaternion(q)) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "imu.rotation_wxyz has norm %.9g: expected a unit quaternion (|q| within %g of 1)", q.norm(),
+                  kQuatNormTolerance);
+    throw yaml::errorAt(rot, file, ErrorKind::kBadValue, buf);
+  }
+  meta.R_b_imu = rotationFromQuaternion(q);
+
+  const YAML::Node terrain = yaml::require(root, "terrain", file);
+  meta.terrain = asString(terrain, file, "terrain");
+  if (meta.terrain != "rigid" && meta.terrain != "soft" && meta.terrain != "mixed")
+    throw yaml::errorAt(terrain, file, ErrorKind::kBadValue, "unknown terrain '" + meta.terrain + "' (expected rigid, soft or mixed)");
+
+  if (const YAML::Node segs = root["segments"]; segs.IsDefined() && !segs.IsNull()) {
+    if (!segs.IsSequence()) throw yaml::errorAt(segs, file, ErrorKind::kBadValue, "'segments': expected a list of {t_begin, t_end, label}");
+    for (std::size_t i = 0; i < segs.size(); ++i) {
+      const YAML::Node s = segs[i];
+      if (!s.IsMap()) throw yaml::errorAt(s, file, ErrorKind::kBadValue, "segment: expected a map {t_begin, t_end, label}");
+      rejectUnknownKeys(s, file, {"t_begin", "t_end", "label"}, "a segment");
+      TerrainSegment seg;
+      const YAML::Node tb = yaml::require(s, "t_begin", file);
+      const YAML::Node te = yaml::require(s, "t_end", file);
+      seg.t_begin = yaml::asFiniteDouble(tb, file, "t_begin");
+      seg.t_end = yaml::asFiniteDouble(te, file, "t_end");
+      const YAML::Node label = yaml::require(s, "label", file);
+      seg.label = asString(label, file, "label");
+      if (seg.label != "rigid" && seg.label != "soft")
+        throw yaml::errorAt(label, file, ErrorKind::kBadValue, "unknown terrain label '" + seg.label + "' (expected rigid or soft)");
+      if (!(seg.t_end > seg.t_begin))
+        throw yaml::errorAt(te, file, ErrorKind::kBadValue, "segment ends before it begins (t_end must be > t_begin)");
+      if (!meta.segments.empty() && seg.t_begin < meta.segments.back().t_end)
+        throw yaml::errorAt(tb, file, ErrorKind::kBadValue, "segment overlaps the previous one or is out of time order");
+      meta.segments.push_back(seg);
+    }
+  }
+
+  if (const YAML::Node d = root["description"]; d.IsDefined() && !d.IsNull()) meta.description = asString(d, file, "description");
+
+  if (const YAML::Node src = root["source"]; src.IsDefined() && !src.IsNull()) {
+    if (!src.IsMap()) throw yaml::errorAt(src, file, ErrorKind::kBadValue, "'source': expected a map of strings");
+    for (auto it = src.begin(); it != src.end(); ++it) {
+      const std::string key = asString(it->first, file, "source key");
+      meta.source.emplace_back(key, asString(it->second, file, "source." + key));
+    }
+  }
+  return meta;
+}
+
+ImuStream readImu(const fs::path& path) {
+  CsvFile csv = CsvFile::open(path);
+  HeaderSchema schema(csv);
+  const int t = schema.require("t");
+  const auto g = schema.requireBlock({"gyro_x", "gyro_y", "gyro_z"});
+  const auto a = schema.requireBlock({"acc_x", "acc_y", "acc_z"});
+  schema.check("t,gyro_x,gyro_y,gyro_z,acc_x,acc_y,acc_z");
+  csv.parseRows(t);
+  ImuStream imu;
+  const std::size_t n = csv.rows();
+  imu.t = timeColumn(csv, t);
+  imu.gyro.resize(n);
+  imu.acc.resize(n);
+  for (std::size_t r = 0; r < n; ++r) {
+    imu.gyro[r] = vec3At(csv, r, g);
+    imu.acc[r] = vec3At(csv, r, a);
+  }
+  return imu;
+}
+
+JointStream readJoints(const fs::path& path, const RobotModel& robot) {
+  CsvFile csv = CsvFile::open(path);
+  HeaderSchema schema(csv);
+  const int t = schema.require("t");
+  const int nj = robot.numJoints();
+  // Per model joint: column of .q, .qd, .tau (-1 absent) and the first column naming it.
+  std::vector<std::array<int, 3>> cols(static_cast<std::size_t>(nj), {-1, -1, -1});
+  std::vector<int> first(static_cast<std::size_t>(nj), -1);
+  for (int c = 0; c < csv.numColumns(); ++c) {
+    if (c == t) continue;
+    const std::string& name = csv.columns()[static_cast<std::size_t>(c)];
+    const auto dot = name.rfind('.');
+    const std::string joint = dot == std::string::npos ? std::string() : name.substr(0, dot);
+    const std::string suffix = dot == std::string::npos ? std::string() : name.substr(dot + 1);
+    const int which = suffix == "q" ? 0 : suffix == "qd" ? 1 : suffix == "tau" ? 2 : -1;
+    if (joint.empty() || which < 0)
+      throw csv.headerError(ErrorKind::kUnknownColumn, c, "unknown column '" + name + "' (expected t or <joint>.q, <joint>.qd, <joint>.tau)");
+    const int j = robot.jointIndex(joint);
+    if (j < 0)
+      throw csv.headerError(ErrorKind::kUnknownJoint, c, "column '" + name + "': robot '" + robot.name() + "' has no joint '" + joint + "'");
+    const auto ju = static_cast<std::size_t>(j);
+    cols[ju][static_cast<std::size_t>(which)] = c;
+    if (first[ju] < 0) first[ju] = c;
+    schema.markUsed(c);
+  }
+  schema.check("");  // a missing 't'
+  static const char* const kSuffix[3] = {".q", ".qd", ".tau"};
+  for (int j = 0; j < nj; ++j) {
+    const auto ju = static_cast<std::size_t>(j);
+    const std::string& jn = robot.jointNames()[ju];
+    if (first[ju] < 0)
+      throw InputError(ErrorKind::kMissingJoint, csv.name(), 1, 1,
+                       "robot '" + robot.name() + "' joint '" + jn + "' has no columns (expected " + jn + ".q," + jn + ".qd," + jn + ".tau)");
+    for (std::size_t k = 0; k < 3; ++k)
+      if (cols[ju][k] < 0)
+        throw csv.headerError(ErrorKind::kMissingColumn, first[ju], "joint '" + jn + "' lacks column '" + jn + kSuffix[k] + "'");
+  }
+  csv.parseRows(t);
+  JointStream js;
+  const auto n = static_cast<Eigen::Index>(csv.rows());
+  js.t = timeColumn(csv, t);
+  js.q.resize(nj, n);
+  js.qd.resize(nj, n);
+  js.tau.resize(nj, n);
+  const auto ncols = static_cast<std::size_t>(csv.numColumns());
+  const double* v = csv.values().data();
+  for (Eigen::Index k = 0; k < n; ++k, v += ncols) {
+    for (int j = 0; j < nj; ++j) {
+      const auto& cj = cols[static_cast<std::size_t>(j)];
+      js.q(j, k) = v[cj[0]];
+      js.qd(j, k) = v[cj[1]];
+      js.tau(j, k) = v[cj[2]];
+    }
+  }
+  return js;
+}
+
+GroundTruthStream readGroundTruth(const fs::path& path) {
+  CsvFile csv = CsvFile::open(path);
+  HeaderSchema schema(csv);
+  const int t = schema.require("t");
+  const auto p = schema.requireBlock({"px", "py", "pz"});
+  const std::array<int, 4> q{schema.require("qw"), schema.require("qx"), schema.require("qy"), schema.require("qz")};
+  const auto v = schema.optionalBlock({"vx", "vy", "vz"});
+  schema.check("t,px,py,pz,qw,qx,qy,qz and optionally vx,vy,vz");
+  csv.parseRows(t);
+  GroundTruthStream gt;
+  const std::size_t n = csv.rows();
+  gt.t = timeColumn(csv, t);
+  gt.p_w_b.resize(n);
+  gt.q_w_b.resize(n);
+  if (v[0] >= 0) gt.v_w_b.resize(n);
+  for (std::size_t r = 0; r < n; ++r) {
+    gt.p_w_b[r] = vec3At(csv, r, p);
+    gt.q_w_b[r] = quaternionAt(csv, r, q);
+    if (v[0] >= 0) gt.v_w_b[r] = vec3At(csv, r, v);
+  }
+  return gt;
+}
+
+ContactStream readContacts(const fs::path& path, const RobotModel& robot) {
+  CsvFile csv = CsvFile::open(path);
+  HeaderSchema schema(csv);
+  const int t = schema.require("t");
+  const int nl = robot.numLegs();
+  std::vector<std::array<int, 4>> cols(static_cast<std::size_t>(nl), {-1, -1, -1, -1});
+  std::vector<int> first(static_cast<std::size_t>(nl), -1);
+  for (int c = 0; c < csv.numColumns(); ++c) {
+    if (c == t) continue;
+    const std::string& name = csv.columns()[static_cast<std::size_t>(c)];
+    const auto dot = name.rfind('.');
+    const std::string foot = dot == std::string::npos ? std::string() : name.substr(0, dot);
+    const std::string suffix = dot == std::string::npos ? std::string() : name.substr(dot + 1);
+    const int which = suffix == "contact" ? 0 : suffix == "fx" ? 1 : suffix == "fy" ? 2 : suffix == "fz" ? 3 : -1;
+    const int leg = foot.empty() ? -1 : robot.legIndex(foot);
+    if (which < 0 || leg < 0)
+      throw csv.headerError(ErrorKind::kUnknownColumn, c,
+                            "unknown column '" + name + "' (expected t or <leg>.contact, <leg>.fx, <leg>.fy, <leg>.fz for the legs of robot '" +
+                                robot.name() + "')");
+    const auto lu = static_cast<std::size_t>(leg);
+    cols[lu][static_cast<std::size_t>(which)] = c;
+    if (first[lu] < 0) first[lu] = c;
+    schema.markUsed(c);
+  }
+  schema.check("");  // a missing 't'
+  static const char* const kSuffix[4] = {".contact", ".fx", ".fy", ".fz"};
+  for (int l = 0; l < nl; ++l) {
+    const auto lu = static_cast<std::size_t>(l);
+    const std::string& ln = robot.leg(l).name;
+    if (first[lu] < 0)
+      throw csv.missingColumn("leg '" + ln + "' has no columns (expected " + ln + ".contact," + ln + ".fx," + ln + ".fy," + ln + ".fz)");
+    for (std::size_t k = 0; k < 4; ++k)
+      if (cols[lu][k] < 0)
+        throw csv.headerError(ErrorKind::kMissingColumn, first[lu], "leg '" + ln + "' lacks column '" + ln + kSuffix[k] + "'");
+  }
+  csv.parseRows(t);
+  ContactStream cs;
+  const auto n = static_cast<Eigen::Index>(csv.rows());
+  for (const auto& leg : robot.legs()) cs.feet.push_back(leg.name);
+  cs.t = timeColumn(csv, t);
+  cs.contact.resize(nl, n);
+  cs.force_w.resize(3 * nl, n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const auto r = static_cast<std::size_t>(k);
+    for (int l = 0; l < nl; ++l) {
+      const auto& cl = cols[static_cast<std::size_t>(l)];
+      cs.contact(l, k) = flagAt(csv, r, cl[0]);
+      for (int i = 0; i < 3; ++i) cs.force_w(3 * l + i, k) = csv.value(r, cl[static_cast<std::size_t>(i + 1)]);
+    }
+  }
+  return cs;
+}
+
+}  // namespace detail
+
+Dataset readDataset(const fs::path& dir) {
+  if (!fs::is_directory(dir)) throw InputError(ErrorKind::kIo, dir.string(), 0, 0, "not a dataset folder (expected a folder with meta.yaml, imu.csv, joints.csv)");
+  Dataset ds;
+  ds.dir = dir;
+  ds.meta = detail::readMeta(dir / "meta.yaml");
+  ds.robot = loadRobotForMeta(ds.meta, dir);
+  if (!ds.meta.robot_config.empty()) ds.meta.robot = ds.robot->name();
+  for (const char* f : {"imu.csv", "joints.csv"})
+    if (!fs::exists(dir / f)) throw InputError(ErrorKind::kIo, (dir / f).string(), 0, 0, "required file missing");
+  ds.imu = detail::readImu(dir / "imu.csv");
+  ds.joints = detail::readJoints(dir / "joints.csv", *ds.robot);
+  if (fs::exists(dir / "groundtruth.csv")) ds.groundtruth = detail::readGroundTruth(dir / "groundtruth.csv");
+  if (fs::exists(dir / "contacts.csv")) ds.contacts = detail::readContacts(dir / "contacts.csv", *ds.robot);
+  return ds;
+}
+
+std::vector<InputError> validateDataset(const fs::path& dir) {
+  std::vector<InputError> errors;
+  if (!fs::is_directory(dir)) {
+    errors.emplace_back(ErrorKind::kIo, dir.string(), 0, 0, "not a dataset folder (expected a folder with meta.yaml, imu.csv, joints.csv)");
+    return errors;
+  }
+  auto attempt = [&](auto&& f) {
+    try {
+      f();
+      return true;
+    } catch (const InputError& e) {
+      errors.push_back(e);
+      return false;
+    }
+  };
+  DatasetMeta meta;
+  std::shared_ptr<const RobotModel> robot;
+  if (attempt([&] { meta = detail::readMeta(dir / "meta.yaml"); })) attempt([&] { robot = loadRobotForMeta(meta, dir); });
+  for (const char* f : {"imu.csv", "joints.csv"})
+    if (!fs::exists(dir / f)) errors.emplace_back(ErrorKind::kIo, (dir / f).string(), 0, 0, "required file missing");
+  if (fs::exists(dir / "imu.csv")) attempt([&] { detail::readImu(dir / "imu.csv"); });
+  if (fs::exists(dir / "joints.csv") && robot) attempt([&] { detail::readJoints(dir / "joints.csv", *robot); });
+  if (fs::exists(dir / "groundtruth.csv")) attempt([&] { detail::readGroundTruth(dir / "groundtruth.csv"); });
+  if (fs::exists(dir / "contacts.csv") && robot) attempt([&] { detail::readContacts(dir / "contacts.csv", *robot); });
+  return errors;
+}
+
+}  // namespace proprio::data

@@ -1,0 +1,308 @@
+// Dataset round trips, deterministic output, atomic writes, summary and playback.
+#include <gtest/gtest.h>
+
+
+#include "proprio/core/atomic_output.hpp"
+#include "proprio/core/error.hpp"
+#include "proprio/datasets/io.hpp"
+#include "alloc_counter.hpp"
+#include "test_util.hpp"
+
+using namespace proprio;
+using namespace proprio::data;
+using namespace proprio::test;
+
+namespace {
+
+void expectBitEqual(const std::vector<double>& a, const std::vector<double>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(bitEqual(a[i], b[i])) << i;
+}
+
+void expectBitEqual(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (int c = 0; c < 3; ++c) EXPECT_TRUE(bitEqual(a[i][c], b[i][c])) << i;
+}
+
+void expectBitEqual(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  ASSERT_EQ(a.rows(), b.rows());
+  ASSERT_EQ(a.cols(), b.cols());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())), 0);
+}
+
+const char* kFiles[] = {"meta.yaml", "imu.csv", "joints.csv", "groundtruth.csv", "contacts.csv"};
+
+/// A size the compiler cannot fold (keeps test allocations from being elided).
+int ds_size_hint() {
+  static volatile int n = 1000;
+  return n;
+}
+
+}  // namespace
+
+TEST(Dataset, RoundTripIsBitIdentical) {
+  const Dataset ds = smallDataset();
+  const fs::path dir = tempDir("roundtrip");
+  writeDataset(ds, dir);
+  const Dataset back = readDataset(dir);
+
+  EXPECT_EQ(back.meta.format_version, 1);
+  EXPECT_EQ(back.meta.robot, "hyq");
+  EXPECT_EQ(back.meta.imu_name, ds.meta.imu_name);
+  EXPECT_TRUE(back.meta.R_b_imu == ds.meta.R_b_imu);
+  EXPECT_TRUE(back.meta.p_b_imu == ds.meta.p_b_imu);
+  EXPECT_EQ(back.meta.terrain, "mixed");
+  ASSERT_EQ(back.meta.segments.size(), 2u);
+  EXPECT_EQ(back.meta.segments[1].t_begin, 0.03);
+  EXPECT_EQ(back.meta.segments[1].label, "soft");
+  EXPECT_EQ(back.meta.description, ds.meta.description);
+  EXPECT_EQ(back.meta.source, ds.meta.source);
+
+  expectBitEqual(back.imu.t, ds.imu.t);
+  expectBitEqual(back.imu.gyro, ds.imu.gyro);
+  expectBitEqual(back.imu.acc, ds.imu.acc);
+  expectBitEqual(back.joints.t, ds.joints.t);
+  expectBitEqual(back.joints.q, ds.joints.q);
+  expectBitEqual(back.joints.qd, ds.joints.qd);
+  expectBitEqual(back.joints.tau, ds.joints.tau);
+  ASSERT_TRUE(back.groundtruth.has_value());
+  expectBitEqual(back.groundtruth->t, ds.groundtruth->t);
+  expectBitEqual(back.groundtruth->p_w_b, ds.groundtruth->p_w_b);
+  expectBitEqual(back.groundtruth->v_w_b, ds.groundtruth->v_w_b);
+  for (std::size_t k = 0; k < ds.groundtruth->size(); ++k)
+    EXPECT_EQ(std::memcmp(back.groundtruth->q_w_b[k].coeffs().data(), ds.groundtruth->q_w_b[k].coeffs().data(), 4 * sizeof(double)), 0);
+  ASSERT_TRUE(back.contacts.has_value());
+  EXPECT_EQ(back.contacts->feet, ds.contacts->feet);
+  expectBitEqual(back.contacts->t, ds.contacts->t);
+  EXPECT_TRUE(back.contacts->contact == ds.contacts->contact);
+  expectBitEqual(back.contacts->force_w, ds.contacts->force_w);
+}
+
+TEST(Dataset, ExtremeNumbersRoundTrip) {
+  Dataset ds = smallDataset(5, 5);
+  const double specials[] = {5e-324, -2.2250738585072014e-308, 1.7976931348623157e308, -0.0, 0.1, 1.0 / 3.0, -1e-300, 123456789.12345679};
+  for (std::size_t i = 0; i < 5; ++i) ds.imu.gyro[i] = Vec3(specials[i], specials[i + 1], specials[i + 2]);
+  const fs::path dir = tempDir("extreme");
+  writeDataset(ds, dir);
+  const Dataset back = readDataset(dir);
+  expectBitEqual(back.imu.gyro, ds.imu.gyro);
+  EXPECT_TRUE(std::signbit(back.imu.gyro[3].x()));  // -0 survives
+}
+
+TEST(Dataset, RewriteIsByteIdentical) {
+  const Dataset ds = smallDataset();
+  const fs::path a = tempDir("rewrite_a"), b = tempDir("rewrite_b"), c = tempDir("rewrite_c");
+  writeDataset(ds, a);
+  writeDataset(ds, b);               // the same dataset twice
+  writeDataset(readDataset(a), c);   // what was read, written again
+  for (const char* f : kFiles) {
+    SCOPED_TRACE(f);
+    const std::string ta = slurp(a / f);
+    EXPECT_FALSE(ta.empty());
+    EXPECT_EQ(ta, slurp(b / f));
+    EXPECT_EQ(ta, slurp(c / f));
+  }
+}
+
+TEST(Dataset, JointColumnsInAnyOrderAreStoredInModelOrder) {
+  const Dataset ds = smallDataset();
+  const fs::path dir = tempDir("column_order");
+  writeDataset(ds, dir);
+  // Reverse the column order of joints.csv (t becomes the last column).
+  auto lines = splitLines(slurp(dir / "joints.csv"));
+  for (auto& l : lines) {
+    auto f = splitFields(l);
+    std::reverse(f.begin(), f.end());
+    l = joinFields(f);
+  }
+  spit(dir / "joints.csv", joinLines(lines));
+  const Dataset back = readDataset(dir);
+  expectBitEqual(back.joints.t, ds.joints.t);
+  expectBitEqual(back.joints.q, ds.joints.q);
+  expectBitEqual(back.joints.tau, ds.joints.tau);
+}
+
+TEST(Dataset, OptionalFilesMayBeAbsent) {
+  Dataset ds = smallDataset();
+  ds.groundtruth.reset();
+  ds.contacts.reset();
+  const fs::path dir = tempDir("optional");
+  writeDataset(ds, dir);
+  EXPECT_FALSE(fs::exists(dir / "groundtruth.csv"));
+  const Dataset back = readDataset(dir);
+  EXPECT_FALSE(back.groundtruth.has_value());
+  EXPECT_FALSE(back.contacts.has_value());
+}
+
+TEST(Dataset, GroundTruthWithoutVelocity) {
+  Dataset ds = smallDataset();
+  ds.groundtruth->v_w_b.clear();
+  const fs::path dir = tempDir("gt_novel");
+  writeDataset(ds, dir);
+  EXPECT_EQ(splitLines(slurp(dir / "groundtruth.csv"))[0], "t,px,py,pz,qw,qx,qy,qz");
+  EXPECT_FALSE(readDataset(dir).groundtruth->hasVelocity());
+}
+
+TEST(Dataset, WriteReplacesAtomicallyAndFailureKeepsOldFolder) {
+  const fs::path dir = tempDir("atomic");
+  writeDataset(smallDataset(40, 18, 1), dir);
+  const std::string before = slurp(dir / "imu.csv");
+  Dataset bad = smallDataset(40, 18, 2);
+  bad.joints.tau(3, 7) = std::numeric_limits<double>::infinity();
+  try {
+    writeDataset(bad, dir);
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::kNonFinite);
+    EXPECT_EQ(e.file(), (dir / "joints.csv").string());
+    EXPECT_EQ(e.line(), 9);  // header + rows 0..7
+  }
+  EXPECT_EQ(slurp(dir / "imu.csv"), before);
+  // No staging folders left beside the target.
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(dir.parent_path()))
+    if (e.path().filename().string().find("atomic") != std::string::npos) ++entries;
+  EXPECT_EQ(entries, 1);
+  // A good dataset replaces the folder.
+  writeDataset(smallDataset(40, 18, 3), dir);
+  EXPECT_NE(slurp(dir / "imu.csv"), before);
+}
+
+TEST(Dataset, RobotConfigRelativeToDataset) {
+  // A dataset naming its robot by a config inside the folder; the writer copies it along.
+  const fs::path src = tempDir("robot_config_src");
+  fs::create_directories(src / "robot");
+  fs::copy_file(shippedRobotsDir() / "hyq" / "robot.yaml", src / "robot" / "robot.yaml");
+  fs::copy_file(shippedRobotsDir() / "hyq" / "hyq.urdf", src / "robot" / "hyq.urdf");
+  Dataset ds = smallDataset();
+  ds.meta.robot_config = "robot/robot.yaml";
+  ds.dir = src;
+  const fs::path dir = tempDir("robot_config_dst");
+  writeDataset(ds, dir);
+  EXPECT_TRUE(fs::exists(dir / "robot" / "hyq.urdf"));
+  const Dataset back = readDataset(dir);
+  EXPECT_EQ(back.meta.robot_config, "robot/robot.yaml");
+  EXPECT_EQ(back.robot->numJoints(), 12);
+  expectBitEqual(back.joints.q, ds.joints.q);
+}
+
+TEST(Dataset, TerrainAtFollowsSegments) {
+  const Dataset ds = smallDataset();
+  EXPECT_EQ(terrainAt(ds.meta, 0.01), "rigid");
+  EXPECT_EQ(terrainAt(ds.meta, 0.03), "soft");
+  EXPECT_EQ(terrainAt(ds.meta, 0.5), "mixed");
+}
+
+TEST(Summary, RatesSpansAndGaps) {
+  Dataset ds = smallDataset(100, 40);
+  // Drop IMU samples 50..59: one gap from t[49] to t[60].
+  ds.imu.t.erase(ds.imu.t.begin() + 50, ds.imu.t.begin() + 60);
+  ds.imu.gyro.erase(ds.imu.gyro.begin() + 50, ds.imu.gyro.begin() + 60);
+  ds.imu.acc.erase(ds.imu.acc.begin() + 50, ds.imu.acc.begin() + 60);
+  const DatasetSummary s = summarize(ds);
+  ASSERT_EQ(s.streams.size(), 4u);
+  const StreamSummary& imu = s.streams[0];
+  EXPECT_EQ(imu.file, "imu.csv");
+  EXPECT_EQ(imu.rows, 90u);
+  EXPECT_EQ(imu.columns.size(), 7u);
+  EXPECT_NEAR(imu.rate_hz, 1000.0, 1e-6);
+  EXPECT_NEAR(imu.max_dt, 0.011, 1e-12);
+  ASSERT_EQ(imu.gaps.size(), 1u);
+  EXPECT_DOUBLE_EQ(imu.gaps[0].first, 0.0123 + 0.049);
+  EXPECT_DOUBLE_EQ(imu.gaps[0].second, 0.0123 + 0.060);
+  const StreamSummary& joints = s.streams[1];
+  EXPECT_EQ(joints.columns.size(), 37u);
+  EXPECT_NEAR(joints.rate_hz, 500.0, 1e-6);
+  EXPECT_TRUE(joints.gaps.empty());
+  EXPECT_EQ(s.streams[2].columns.size(), 11u);
+  EXPECT_EQ(s.streams[3].columns.size(), 17u);
+  // Common span: later start (joints, 0.015) to earlier end (joints: 0.015 + 39 * 0.002 = 0.093).
+  EXPECT_DOUBLE_EQ(s.t_begin, 0.0150);
+  EXPECT_DOUBLE_EQ(s.t_end, 0.0150 + 0.002 * 39);
+}
+
+TEST(Playback, InterpolatesJointsAtImuTimes) {
+  Dataset ds = smallDataset(60, 20);
+  // Joint signals linear in time, so interpolation must reproduce them at any IMU time.
+  const int nj = ds.robot->numJoints();
+  for (Eigen::Index k = 0; k < static_cast<Eigen::Index>(ds.joints.size()); ++k) {
+    const double t = ds.joints.t[static_cast<std::size_t>(k)];
+    for (int j = 0; j < nj; ++j) {
+      ds.joints.q(j, k) = 0.1 * j - 2.0 * t;
+      ds.joints.qd(j, k) = -0.5 * j + 30.0 * t;
+      ds.joints.tau(j, k) = 10.0 + j * t;
+    }
+  }
+  SensorPlayback pb(ds);
+  // IMU from 0.0123 (1 kHz, 60 samples: last 0.0713); joints 0.0150 .. 0.0530.
+  // IMU samples inside [0.0150, 0.0530]: k = 3 (0.0153) .. 40 (0.0523) -> 38 frames.
+  EXPECT_EQ(pb.size(), 38u);
+  SensorFrame f;
+  std::size_t count = 0;
+  double max_err = 0.0;
+  while (pb.next(f)) {
+    const std::size_t k = pb.imuIndex() - 1;
+    EXPECT_EQ(f.t, ds.imu.t[k]);
+    EXPECT_TRUE(f.gyro == ds.imu.gyro[k]);
+    EXPECT_TRUE(f.acc == ds.imu.acc[k]);
+    ASSERT_EQ(f.q.size(), nj);
+    for (int j = 0; j < nj; ++j) {
+      max_err = std::max(max_err, std::abs(f.q[j] - (0.1 * j - 2.0 * f.t)));
+      max_err = std::max(max_err, std::abs(f.qd[j] - (-0.5 * j + 30.0 * f.t)));
+      max_err = std::max(max_err, std::abs(f.tau[j] - (10.0 + j * f.t)));
+    }
+    ++count;
+  }
+  EXPECT_EQ(count, 38u);
+  EXPECT_LT(max_err, 1e-12);
+  EXPECT_FALSE(pb.next(f));
+
+  // A non-linear signal: the frame at IMU k = 10 (t = 0.0223) lies between joint samples 3
+  // (0.0210) and 4 (0.0230) with weight 0.65 on sample 4.
+  Dataset ds2 = smallDataset(60, 20);
+  SensorPlayback pb2(ds2);
+  SensorFrame g;
+  while (pb2.next(g) && pb2.imuIndex() - 1 < 10) {
+  }
+  EXPECT_NEAR(g.t, 0.0223, 1e-15);
+  for (int j = 0; j < nj; ++j) {
+    EXPECT_NEAR(g.q[j], 0.35 * ds2.joints.q(j, 3) + 0.65 * ds2.joints.q(j, 4), 1e-12);
+    EXPECT_NEAR(g.tau[j], 0.35 * ds2.joints.tau(j, 3) + 0.65 * ds2.joints.tau(j, 4), 1e-10);
+  }
+}
+
+TEST(Playback, NextDoesNotAllocate) {
+  // The counter works: a std::vector and (outside ASan) an Eigen vector allocation are seen.
+  {
+    startCountingAllocations();
+    std::vector<double> v(static_cast<std::size_t>(ds_size_hint()));
+    Eigen::VectorXd e = Eigen::VectorXd::Constant(ds_size_hint(), 1.0);
+    const long seen = stopCountingAllocations();
+    EXPECT_GE(seen, countsMalloc() ? 2 : 1);
+    EXPECT_EQ(v.size() + static_cast<std::size_t>(e.size()), 2u * static_cast<std::size_t>(ds_size_hint()));
+  }
+  const Dataset ds = smallDataset(400, 150);
+  SensorPlayback pb(ds);
+  SensorFrame f;
+  double sum = 0.0;
+  startCountingAllocations();
+  std::size_t n = 0;
+  while (pb.next(f)) {
+    sum += f.q.sum() + f.tau[0];
+    ++n;
+  }
+  const long allocations = stopCountingAllocations();
+  EXPECT_EQ(allocations, 0);
+  EXPECT_GT(n, 250u);
+  EXPECT_TRUE(std::isfinite(sum));
+}
+
+TEST(Playback, NoOverlapGivesNoFrames) {
+  Dataset ds = smallDataset(10, 5);
+  for (auto& t : ds.joints.t) t += 10.0;
+  SensorPlayback pb(ds);
+  SensorFrame f;
+  EXPECT_EQ(pb.size(), 0u);
+  EXPECT_FALSE(pb.next(f));
+}
