@@ -1,0 +1,8 @@
+# proprio::eval: association, alignment, metrics, comparison tables, and the figure renderer.
+proprio_test(NAME test_eval
+  SOURCES
+    test_alignment.cpp
+    test_metrics.cpp
+    test_report.cpp
+  DEPS proprio::eval
+  TIMEOUT 120)
