@@ -156,9 +156,15 @@ void CsvFile::parseRows(int time_column) {
       }
       if (static_cast<int>(c) == time_column) {
         if (t_prev_pos && !(v > t_prev)) {
-          char buf[96];
-          std::snprintf(buf, sizeof buf, "time %.17g does not increase (previous row: %.17g)", v, t_prev);
-          failAt(ErrorKind::kTimeNotIncreasing, field, row, buf);
+          std::string msg = "time ";
+          appendShortest(msg, v);
+          msg += v == t_prev ? " repeats the previous row's time" : " goes backwards (previous row: ";
+          if (v != t_prev) {
+            appendShortest(msg, t_prev);
+            msg += ")";
+          }
+          msg += "; expected strictly increasing t";
+          failAt(ErrorKind::kTimeNotIncreasing, field, row, msg);
         }
         t_prev = v;
         t_prev_pos = field;

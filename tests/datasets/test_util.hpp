@@ -20,8 +20,21 @@ namespace proprio::test {
 
 namespace fs = std::filesystem;
 
+/// This process's scratch folder, removed when the test binary exits.
+inline const fs::path& scratchRoot() {
+  struct Root {
+    fs::path path = fs::temp_directory_path() / ("proprio_test_datasets_" + std::to_string(::getpid()));
+    ~Root() {
+      std::error_code ec;
+      fs::remove_all(path, ec);
+    }
+  };
+  static const Root root;
+  return root.path;
+}
+
 inline fs::path tempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("proprio_test_datasets_" + std::to_string(::getpid())) / name;
+  const fs::path d = scratchRoot() / name;
   fs::remove_all(d);
   fs::create_directories(d.parent_path());
   return d;
