@@ -249,6 +249,8 @@ void contactsCsv(const ContactStream& cs, const RobotModel& robot, const std::st
 void copyRobotConfig(const Dataset& ds, const fs::path& staging) {
   const fs::path rel = ds.meta.robot_config;
   if (ds.dir.empty() || rel.is_absolute()) return;
+  for (const auto& part : rel)
+    if (part == "..") return;  // outside the dataset: referenced, not copied
   const fs::path src_yaml = ds.dir / rel;
   if (!fs::exists(src_yaml)) return;
   fs::path urdf;

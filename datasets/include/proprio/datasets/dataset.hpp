@@ -1,6 +1,6 @@
 // Dataset format v1 (datasets/FORMAT.md): a folder with meta.yaml, imu.csv, joints.csv and the
-// optional groundtruth.csv and contacts.csv. This header holds the in-memory form; reader.hpp
-// and writer.hpp move it to and from disk.
+// optional groundtruth.csv and contacts.csv. This header holds the in-memory form; io.hpp
+// (readDataset, writeDataset) moves it to and from disk.
 //
 // Every stream keeps its own time stamps t [s] (strictly increasing); streams may have different
 // rates and start times. Joint vectors are in the robot model's joint order
