@@ -1,0 +1,75 @@
+// Ground reaction forces and binary contact from joint torques: the paper's eqs. (3) and (4).
+//
+//   F_b_foot = -(J_b_foot^T(q))^-1 (tau - h(q, qd, omega_b, g_b))      [N], base frame, per leg
+//   alpha    = 1 if |F_b_foot| > epsilon, else 0
+//
+// h is core's legBiasTorques (gravity, Coriolis and centrifugal torques of the leg links with the
+// base rotating at omega_b; g_b = R_w_b^T g_w from the current attitude estimate) and the solve is
+// core's grfFromTorques. Optional hysteresis (two thresholds) and minimum dwell time, both off by
+// default so that the paper's single-threshold detector is reproduced.
+#pragma once
+
+#include <vector>
+
+#include "proprio/core/leg_kinematics.hpp"
+#include "proprio/core/robot_model.hpp"
+
+namespace proprio::filter {
+
+struct ContactOptions {
+  /// epsilon as a fraction of the static load per leg, m g / n_legs (m = the model's total mass,
+  /// g = |g_w|). Used when epsilon_n <= 0. Default 0.2 (docs/filter.md, "Contact threshold").
+  double epsilon_fraction = 0.2;
+  /// Absolute threshold epsilon [N]; overrides epsilon_fraction when > 0.
+  double epsilon_n = 0.0;
+  /// Hysteresis band [N]: contact turns on above epsilon + h/2 and off below epsilon - h/2.
+  /// 0 = the paper's single threshold. Must be < 2 epsilon.
+  double hysteresis_n = 0.0;
+  /// Minimum time a contact state is held before it may change [s]. 0 = off.
+  double min_dwell_s = 0.0;
+
+  /// Throws InputError(kBadOption) for a negative or non-finite field or hysteresis >= 2 epsilon
+  /// (checked when the threshold is resolved, see ContactDetector).
+  void validate() const;
+};
+
+/// Per-leg result of one update.
+struct LegContact {
+  Vec3 F_b_foot = Vec3::Zero();  ///< force the ground exerts on the foot, base frame [N]
+  double force_norm = 0.0;       ///< |F_b_foot| [N]
+  bool alpha = false;            ///< contact flag of eq. (4) (after hysteresis/dwell if enabled)
+};
+
+/// Streaming GRF + contact detector for all legs of a model. No heap allocation in update().
+class ContactDetector {
+ public:
+  /// `g` = |g_w| [m/s^2] for the default threshold. Throws InputError(kBadOption).
+  ContactDetector(const RobotModel& model, const ContactOptions& options, double g);
+
+  /// Resolved threshold epsilon [N].
+  double epsilon() const { return epsilon_; }
+
+  /// One sample: q, qd, tau in the model's joint order; omega_b the (bias-corrected) base angular
+  /// velocity [rad/s]; g_b gravity in the base frame [m/s^2]; t [s] for the dwell time.
+  void update(double t, const LegVectorRef& q, const LegVectorRef& qd, const LegVectorRef& tau,
+              const Vec3& omega_b, const Vec3& g_b);
+
+  const std::vector<LegContact>& legs() const { return legs_; }
+  const LegContact& leg(int i) const { return legs_[static_cast<std::size_t>(i)]; }
+  int numStance() const;
+  void reset();
+
+ private:
+  const RobotModel* model_;
+  ContactOptions options_;
+  double epsilon_ = 0.0;
+  std::vector<LegContact> legs_;
+  std::vector<double> t_switch_;  ///< time of each leg's last state change [s]
+  bool started_ = false;
+  LegWorkspace ws_;
+};
+
+/// Resolved contact threshold [N]: epsilon_n if > 0, else epsilon_fraction m g / n_legs.
+double contactThreshold(const ContactOptions& options, const RobotModel& model, double g);
+
+}  // namespace proprio::filter

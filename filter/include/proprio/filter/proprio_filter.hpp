@@ -1,0 +1,168 @@
+// The paper's causal state estimator (Fahmi, Fink & Semini; Fink et al. 2020) as one streaming
+// class: per 1 kHz sample
+//   1. omega_m_b = R_b_imu gyro; f_b = core baseSpecificForce (lever arm removed, domega_b from a
+//      low-passed gyro difference);
+//   2. NLO (eq. 5, attitude_observer.hpp) and XKF (eq. 6, xkf.hpp): R_w_b, gyro bias b;
+//   3. GRF and contact (eqs. 3-4, contact.hpp) with g_b = R_w_b^T g_w and omega_b = omega_m_b - b;
+//   4. leg odometry (eq. 8, leg_odometry.hpp);
+//   5. LTV KF (eq. 9, ltv_kf.hpp): predict with u = R_w_b f_b + g_w, update with z = R_w_b v_b^LO
+//      when n_s > 0.
+// Frames and units as in docs/conventions.md. No heap allocation and no I/O in update().
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "proprio/core/imu.hpp"
+#include "proprio/core/robot_model.hpp"
+#include "proprio/filter/attitude_observer.hpp"
+#include "proprio/filter/contact.hpp"
+#include "proprio/filter/leg_odometry.hpp"
+#include "proprio/filter/ltv_kf.hpp"
+#include "proprio/filter/xkf.hpp"
+
+namespace proprio::filter {
+
+/// How the first sample initialises the attitude.
+enum class InitialAttitude {
+  kAccelerometer,  ///< tilt from the first specific force (smallest rotation to "up"), yaw 0
+  kRollPitchYaw,   ///< FilterOptions::init.rpy
+};
+
+struct FilterOptions {
+  Vec3 gravity_w = Vec3(0.0, 0.0, -kStandardGravity);  ///< g_w [m/s^2]
+  /// A step longer than this is propagated but counted as a time gap [s], > 0.
+  double max_dt = 0.05;
+
+  struct Imu {
+    bool lever_arm = true;            ///< remove the IMU lever arm (core baseSpecificForce)
+    double domega_cutoff_hz = 30.0;   ///< low-pass of the gyro difference giving domega_b [Hz], > 0
+  } imu;
+
+  struct Init {
+    InitialAttitude attitude = InitialAttitude::kAccelerometer;
+    Vec3 rpy = Vec3::Zero();        ///< [rad], used with kRollPitchYaw
+    Vec3 gyro_bias = Vec3::Zero();  ///< initial gyro bias, IMU frame [rad/s]
+    Vec3 position = Vec3::Zero();   ///< p_w_b [m]
+    Vec3 velocity = Vec3::Zero();   ///< v_w_b [m/s]
+  } init;
+
+  ContactOptions contact;
+
+  struct Nlo : NloOptions {
+    /// Subtract the base acceleration from the differentiated leg odometry (a_b = dv_b/dt +
+    /// omega_b x v_b, previous sample, low-passed) from the gravity measurement.
+    bool remove_legodom_acceleration = false;
+    double legodom_acceleration_cutoff_hz = 10.0;  ///< [Hz], > 0
+    /// Second vector pair: false = none (virtual heading pairs), true = magnetometer, using
+    /// FilterInput::mag and magnetic_field_w.
+    bool use_magnetometer = false;
+    Vec3 magnetic_field_w = Vec3(1.0, 0.0, 0.0);  ///< reference field direction in the world (any unit)
+  } nlo;
+
+  XkfOptions xkf;
+  LtvKfOptions kf;
+
+  /// Throws InputError(kBadOption) naming the field.
+  void validate() const;
+};
+
+/// One synchronised sample. Vectors in the model's joint order; gyro [rad/s] and acc [m/s^2] in
+/// the IMU frame; mag (optional) in the IMU frame, any unit.
+struct FilterInput {
+  double t = 0.0;  ///< [s]
+  Vec3 gyro = Vec3::Zero();
+  Vec3 acc = Vec3::Zero();
+  Eigen::Map<const Eigen::VectorXd> q{nullptr, 0};
+  Eigen::Map<const Eigen::VectorXd> qd{nullptr, 0};
+  Eigen::Map<const Eigen::VectorXd> tau{nullptr, 0};
+  const Vec3* mag = nullptr;
+};
+
+/// Counters over the run (rejected measurements are counted, never silently dropped).
+struct FilterStats {
+  long long samples = 0;            ///< accepted samples
+  long long rejected_samples = 0;   ///< non-finite input or time not increasing: sample ignored
+  long long time_gaps = 0;          ///< steps longer than max_dt
+  long long nlo_gravity_rejected = 0;  ///< |f_b| below the NLO's min_specific_force
+  long long xkf_rejected = 0;       ///< XKF gravity updates gated out
+  long long legodom_missing = 0;    ///< samples with n_s = 0 (no leg-odometry measurement)
+  long long legodom_rejected = 0;   ///< leg-odometry updates gated out by the KF
+  long long legodom_updates = 0;
+};
+
+class ProprioFilter {
+ public:
+  /// Throws InputError(kBadOption) for invalid options.
+  ProprioFilter(std::shared_ptr<const RobotModel> model, const ImuExtrinsics& mount, const FilterOptions& options);
+
+  /// Overrides the initial state used at the first sample (e.g. from ground truth in tests).
+  /// bias in the IMU frame [rad/s].
+  void setInitialState(const Mat3& R_w_b, const Vec3& p_w_b, const Vec3& v_w_b, const Vec3& gyro_bias_imu);
+
+  /// Processes one sample; false when it was rejected (non-finite or time not increasing).
+  bool update(const FilterInput& in);
+
+  bool initialized() const { return initialized_; }
+  double time() const { return t_; }
+  const Mat3& rotation() const { return R_w_b_; }  ///< R_w_b (XKF, or NLO when the XKF is off)
+  Vec3 position() const { return kf_.position(); }
+  Vec3 velocity() const { return kf_.velocity(); }
+  /// Gyro bias, IMU frame [rad/s] (the observers estimate it in the base frame).
+  Vec3 gyroBiasImu() const { return mount_.R_b_imu.transpose() * bias_b_; }
+  const Vec3& gyroBiasBase() const { return bias_b_; }
+  /// Base angular velocity omega_m_b - b [rad/s] and specific force at the base origin [m/s^2].
+  const Vec3& omegaBase() const { return omega_b_; }
+  const Vec3& specificForceBase() const { return f_b_; }
+
+  /// Covariance diagonals: position [m^2], velocity [m^2/s^2] (KF); attitude [rad^2] and gyro
+  /// bias [rad^2/s^2] (XKF, base frame; zero when the XKF is off).
+  Vec3 varPosition() const { return kf_.covariance().diagonal().head<3>(); }
+  Vec3 varVelocity() const { return kf_.covariance().diagonal().tail<3>(); }
+  Vec3 varAttitude() const;
+  Vec3 varGyroBias() const;
+
+  const ContactDetector& contacts() const { return contact_; }
+  const LegOdometry& legOdometry() const { return legodom_; }
+  const AttitudeObserver& nlo() const { return nlo_; }
+  const AttitudeXkf& xkf() const { return xkf_; }
+  const LtvKalmanFilter& kf() const { return kf_; }
+  const FilterStats& stats() const { return stats_; }
+  const FilterOptions& options() const { return options_; }
+  const RobotModel& model() const { return *model_; }
+
+ private:
+  void initialize(const FilterInput& in, const Vec3& omega_m_b);
+  void legStage(const FilterInput& in, double t);
+
+  std::shared_ptr<const RobotModel> model_;
+  ImuExtrinsics mount_;
+  FilterOptions options_;
+  Vec3 up_w_;
+  double g_;
+  ContactDetector contact_;
+  LegOdometry legodom_;
+  AttitudeObserver nlo_;
+  AttitudeXkf xkf_;
+  LtvKalmanFilter kf_;
+  std::unique_ptr<bool[]> stance_;
+
+  bool initialized_ = false;
+  bool has_initial_state_ = false;
+  Mat3 init_R_ = Mat3::Identity();
+  double t_ = 0.0;
+  Mat3 R_w_b_ = Mat3::Identity();
+  Vec3 bias_b_ = Vec3::Zero();
+  Vec3 omega_m_prev_ = Vec3::Zero();
+  Vec3 omega_b_ = Vec3::Zero();
+  Vec3 domega_b_ = Vec3::Zero();
+  Vec3 f_b_ = Vec3::Zero();
+  Vec3 v_lo_prev_ = Vec3::Zero();
+  bool v_lo_prev_valid_ = false;
+  Vec3 a_lo_b_ = Vec3::Zero();  ///< low-passed base acceleration from leg odometry [m/s^2]
+  FilterStats stats_;
+};
+
+}  // namespace proprio::filter

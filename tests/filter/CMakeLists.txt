@@ -1,0 +1,8 @@
+# proprio::filter: GRF + contact, leg odometry, NLO, XKF, LTV KF and the whole streaming filter.
+proprio_test(NAME test_filter
+  SOURCES
+    test_contact.cpp
+    test_leg_odometry.cpp
+    test_attitude_observer.cpp
+  DEPS proprio::filter
+  TIMEOUT 120)
