@@ -82,7 +82,7 @@ TEST(So3, LogOfExpReturnsPhi) {
     worst = std::max(worst, err);
     EXPECT_LT(err, 1e-9) << "phi = " << phi.transpose() << " |phi| = " << phi.norm() << " log = " << back.transpose();
   }
-  RecordProperty("worst_log_exp_error", std::to_string(worst));
+  RecordProperty("worst_log_exp_error", ::testing::PrintToString(worst));
 }
 
 TEST(So3, ExpOfLogReturnsR) {
@@ -101,7 +101,7 @@ TEST(So3, ExpOfLogReturnsR) {
     const Mat3 R = projectToSO3(Mat3::Random());
     EXPECT_LT((expSO3(logSO3(R)) - R).norm(), 1e-13);
   }
-  RecordProperty("worst_exp_log_error", std::to_string(worst));
+  RecordProperty("worst_exp_log_error", ::testing::PrintToString(worst));
 }
 
 // Central difference of a vector function of a 3-vector: column i = (f(x + h e_i) - f(x - h e_i)) / 2h.
