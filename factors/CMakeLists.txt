@@ -1,0 +1,14 @@
+# proprio::factors: Ceres factors on the navigation state (IMU preintegration, IMU and bias
+# factors, leg-odometry velocity factors with contact weights, priors, marginalization).
+proprio_library(NAME factors
+  SOURCES
+    src/state_manifold.cpp
+    src/imu_preintegration.cpp
+    src/imu_factor.cpp
+    src/priors.cpp
+    src/robust.cpp
+    src/contact_weight.cpp
+    src/leg_odometry_factor.cpp
+    src/marginalization.cpp
+    src/linear_factor.cpp
+  DEPS proprio::core Ceres::ceres)

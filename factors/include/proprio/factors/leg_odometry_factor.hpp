@@ -1,0 +1,73 @@
+// Leg-odometry velocity factor: every leg-odometry sample between keyframe i and the next
+// keyframe, predicted from state i through the IMU preintegrated up to the sample.
+//
+// Sample k at time t_k ∈ [t_i, t_j), with the preintegrated deltas from t_i to t_k
+// (ΔR_k, Δv_k, J^R_g,k, J^v_g,k, J^v_a,k about the bias b̄, imu_preintegration.hpp) and the
+// measured base velocity in the base frame v_b,k (leg odometry, docs/conventions.md):
+//   R_k  = R_i ΔR_k(b_g),   v_k = v_i + g_w τ_k + R_i Δv_k(b_g, b_a),   τ_k = t_k - t_i
+//   e_k  = R_kᵀ v_k - v_b,k = ΔR_k(b_g)ᵀ [ R_iᵀ (v_i + g_w τ_k) + Δv_k ] - v_b,k       (3)
+//   r_k  = ρ-corrected( sqrt(W_k) · diag(1/σ) e_k )
+// with W_k ∈ [0, 1] the sample weight of the contact model (contact_weight.hpp), σ [m/s] the
+// leg-odometry noise per axis (base frame) and ρ an optional robust loss (robust.hpp) applied per
+// sample on the whitened residual, as a separate residual block with that loss would be.
+// One parameter block (state i, 16); 3 N residuals for N samples. Jacobians (tangent of state i):
+//   ∂e/∂δθ_i = ΔR̃ᵀ S(R_iᵀ (v_i + g τ)),   ∂e/∂δv_i = ΔR̃ᵀ R_iᵀ,   ∂e/∂δb_a = ΔR̃ᵀ J^v_a,
+//   ∂e/∂δb_g = ΔR̃ᵀ J^v_g + S(ΔR̃ᵀ u) Jr(J^R_g δb_g) J^R_g,   u = R_iᵀ (v_i + g τ) + Δv_k.
+// The ω × p_foot term of the measured velocity is taken as given (its gyro-bias dependence is
+// neglected).
+#pragma once
+
+#include <ceres/cost_function.h>
+
+#include <memory>
+#include <vector>
+
+#include "proprio/factors/imu_preintegration.hpp"
+#include "proprio/factors/robust.hpp"
+#include "proprio/factors/state_manifold.hpp"
+
+namespace proprio::factors {
+
+struct LegOdometryFactorOptions {
+  Vec3 sigma_v = Vec3::Constant(0.05);  ///< σ of the leg-odometry velocity per base axis [m/s]
+  RobustLoss loss = RobustLoss::kCauchy;
+  double loss_scale = 3.0;  ///< in whitened units (σ multiples)
+  void validate() const;
+};
+
+class LegVelocityFactor final : public ceres::CostFunction {
+ public:
+  struct Sample {
+    double tau;      ///< t_k - t_i [s]
+    Mat3 dR;         ///< ΔR_k about b̄
+    Vec3 dv;         ///< Δv_k about b̄ [m/s]
+    Mat3 JRg, Jvg, Jva;
+    Vec3 v_b;        ///< measured base velocity, base frame [m/s]
+    double weight;   ///< W_k in [0, 1]
+  };
+
+  /// (b_g_lin, b_a_lin): the bias the deltas were integrated about. `g_w` gravity [m/s²].
+  LegVelocityFactor(const LegOdometryFactorOptions& options, const Vec3& g_w, const Vec3& b_g_lin, const Vec3& b_a_lin);
+
+  void reserve(std::size_t n) { samples_.reserve(n); }
+  /// Adds a sample; the residual count grows by 3. Add samples before the factor is handed to a
+  /// ceres::Problem (the problem reads the residual count once).
+  void addSample(double tau, const PreintegratedDeltas& d, const Vec3& v_b, double weight);
+  std::size_t numSamples() const { return samples_.size(); }
+  Sample& sample(std::size_t k) { return samples_[k]; }
+  const Sample& sample(std::size_t k) const { return samples_[k]; }
+
+  /// Predicted base velocity in the base frame at sample k from state i: R_kᵀ v_k.
+  Vec3 predictedVelocity(const double* x_i, std::size_t k) const;
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  LegOdometryFactorOptions options_;
+  Vec3 g_w_, bg_lin_, ba_lin_;
+  Vec3 inv_sigma_;
+  std::unique_ptr<ceres::LossFunction> loss_;
+  std::vector<Sample> samples_;
+};
+
+}  // namespace proprio::factors

@@ -1,0 +1,9 @@
+# proprio::factors: manifolds, IMU preintegration, factors' Jacobians, marginalization.
+proprio_test(NAME test_factors
+  SOURCES
+    test_state_manifold.cpp
+    test_preintegration.cpp
+    test_factor_jacobians.cpp
+    test_marginalization.cpp
+  DEPS proprio::factors GTest::gmock
+  TIMEOUT 120)

@@ -1,0 +1,280 @@
+// Every analytic Jacobian of the factors against ceres::GradientChecker (numerical central
+// differences in the ambient space, compared in the tangent through the manifolds) on random
+// points; the robust leg factor against the numerical gradient of its robust cost.
+#include <ceres/gradient_checker.h>
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "factor_test_utils.hpp"
+#include "proprio/core/error.hpp"
+#include "proprio/factors/contact_weight.hpp"
+#include "proprio/factors/imu_factor.hpp"
+#include "proprio/factors/leg_odometry_factor.hpp"
+#include "proprio/factors/priors.hpp"
+
+namespace proprio::factors {
+namespace {
+
+using test::AnalyticTrajectory;
+using test::randomState;
+using test::randomVec;
+
+const StateManifold kStateManifold;
+
+void expectJacobiansCorrect(const ceres::CostFunction& cost, std::vector<const double*> params, double precision) {
+  std::vector<const ceres::Manifold*> manifolds(params.size(), &kStateManifold);
+  ceres::NumericDiffOptions nd;
+  const ceres::GradientChecker checker(&cost, &manifolds, nd);
+  ceres::GradientChecker::ProbeResults results;
+  const bool ok = checker.Probe(params.data(), precision, &results);
+  EXPECT_TRUE(ok) << results.error_log;
+  EXPECT_TRUE(results.return_value);
+  // The tangent Jacobians are not trivially zero.
+  for (const auto& J : results.local_jacobians) EXPECT_GT(J.norm(), 1e-6);
+}
+
+struct Fixture {
+  PreintegrationOptions options;
+  ImuPreintegration pre{&options};
+  Fixture() {
+    options.mount.R_b_imu = rotationFromRollPitchYaw(0.3, 0.2, -1.0);
+    options.mount.p_b_imu = Vec3(0.3, 0.0, 0.1);
+    pre.reset(Vec3(0.01, 0.0, -0.01), Vec3(0.05, -0.05, 0.1));
+    const AnalyticTrajectory traj;
+    for (int k = 0; k < 50; ++k) {
+      const ImuReading m = traj.imu(options.mount, 0.2 + k * 1e-3, options.g_w);
+      pre.integrate(m.gyro, m.acc, Vec3::Zero(), 1e-3);
+    }
+  }
+};
+
+TEST(FactorJacobians, ImuFactorOnRandomPoints) {
+  Fixture f;
+  const ImuFactor factor(&f.pre);
+  std::mt19937 rng(31);
+  for (int trial = 0; trial < 20; ++trial) {
+    // State j: the prediction perturbed by small (even trials) or large (odd trials) errors,
+    // keeping |r_R| well below π where Log is not differentiable.
+    NavBiasState si = randomState(rng), sj = randomState(rng);
+    const double s = trial % 2 == 0 ? 0.01 : 0.5;
+    const PredictedState p = f.pre.predict(si.R_w_b, si.p_w_b, si.v_w_b, si.b_g, si.b_a);
+    sj.R_w_b = p.R_w_b * expSO3(randomVec(rng, s));
+    sj.p_w_b = p.p_w_b + randomVec(rng, 10 * s);
+    sj.v_w_b = p.v_w_b + randomVec(rng, 10 * s);
+    double xi[kStateSize], xj[kStateSize];
+    packState(si, xi);
+    packState(sj, xj);
+    SCOPED_TRACE(trial);
+    expectJacobiansCorrect(factor, {xi, xj}, 1e-5);
+  }
+}
+
+TEST(FactorJacobians, ImuFactorResidualIsZeroOnTheTruth) {
+  Fixture f;
+  const ImuFactor factor(&f.pre);
+  const AnalyticTrajectory traj;
+  NavBiasState si, sj;
+  si.R_w_b = traj.R(0.2);
+  si.p_w_b = traj.p(0.2);
+  si.v_w_b = traj.v(0.2);
+  si.b_g = f.pre.biasGyroLin();
+  si.b_a = f.pre.biasAccLin();
+  sj = si;
+  // Readings were ideal, so the bias-free deltas describe the motion: use zero bias in a fresh
+  // preintegration and check the prediction residual is small (Euler error only).
+  ImuPreintegration pre0(&f.options);
+  for (int k = 0; k < 50; ++k) {
+    const ImuReading m = traj.imu(f.options.mount, 0.2 + (k + 0.5) * 1e-3, f.options.g_w);
+    pre0.integrate(m.gyro, m.acc, Vec3::Zero(), 1e-3);
+  }
+  const ImuFactor f0(&pre0);
+  si.b_g.setZero();
+  si.b_a.setZero();
+  sj.b_g.setZero();
+  sj.b_a.setZero();
+  sj.R_w_b = traj.R(0.25);
+  sj.p_w_b = traj.p(0.25);
+  sj.v_w_b = traj.v(0.25);
+  double xi[kStateSize], xj[kStateSize];
+  packState(si, xi);
+  packState(sj, xj);
+  Eigen::Matrix<double, 15, 1> r;
+  f0.evaluateTangent(xi, xj, &r, nullptr, nullptr);
+  EXPECT_LT(r.segment<3>(0).norm(), 1e-12);  // constant rate: exact
+  // Sample-and-hold error bound for v and p (test_preintegration.cpp): ½ |ω| dt |f|max T.
+  const double bound = 0.5 * traj.omega_b.norm() * 1e-3 * 12.0 * 0.05;
+  EXPECT_LT(r.segment<3>(3).norm(), bound);
+  EXPECT_LT(r.segment<3>(6).norm(), bound * 0.05);
+  EXPECT_LT(r.segment<6>(9).norm(), 1e-15);
+}
+
+TEST(FactorJacobians, BiasRandomWalkFactor) {
+  ImuNoise noise;
+  const BiasRandomWalkFactor factor(noise, 0.05);
+  std::mt19937 rng(32);
+  for (int trial = 0; trial < 5; ++trial) {
+    double xi[kStateSize], xj[kStateSize];
+    packState(randomState(rng), xi);
+    packState(randomState(rng), xj);
+    std::vector<const ceres::Manifold*> manifolds(2, &kStateManifold);
+    const ceres::GradientChecker checker(&factor, &manifolds, ceres::NumericDiffOptions{});
+    ceres::GradientChecker::ProbeResults results;
+    const double* params[] = {xi, xj};
+    EXPECT_TRUE(checker.Probe(params, 1e-6, &results)) << results.error_log;
+  }
+}
+
+TEST(FactorJacobians, StateAndPartialPriors) {
+  std::mt19937 rng(33);
+  for (int trial = 0; trial < 10; ++trial) {
+    const NavBiasState x0 = randomState(rng);
+    StatePriorSigmas s;
+    s.theta = Vec3(0.1, 0.1, 0.2);
+    s.p = Vec3::Constant(0.5);
+    s.v = Vec3::Constant(0.3);
+    s.b_g = Vec3::Constant(0.01);
+    s.b_a = Vec3::Constant(0.1);
+    const auto full = makeStatePrior(&kStateManifold, x0, s);
+    const auto pose = makePosePrior(&kStateManifold, x0, Vec3::Constant(0.1), Vec3::Constant(0.2));
+    Eigen::Matrix<double, 15, 15> C = Eigen::Matrix<double, 15, 15>::Random();
+    C = C * C.transpose() + Eigen::Matrix<double, 15, 15>::Identity();
+    const auto dense = makeStatePrior(&kStateManifold, x0, C);
+    EXPECT_EQ(pose->num_residuals(), 6);
+    double x[kStateSize], x0b[kStateSize];
+    packState(x0, x0b);
+    TangentVector d;  // |δθ| < π by a margin (Log is not differentiable at π)
+    d << randomVec(rng, 0.6), randomVec(rng, 1.0), randomVec(rng, 1.0), randomVec(rng, 0.01), randomVec(rng, 0.1);
+    kStateManifold.Plus(x0b, d.data(), x);
+    expectJacobiansCorrect(*full, {x}, 1e-6);
+    expectJacobiansCorrect(*dense, {x}, 1e-6);
+    // Zero at the prior mean.
+    Eigen::VectorXd r(15);
+    const double* p[] = {x0b};
+    full->Evaluate(p, r.data(), nullptr);
+    EXPECT_LT(r.norm(), 1e-12);
+  }
+  EXPECT_THROW(makeStatePrior(&kStateManifold, NavBiasState{}, StatePriorSigmas{}), InputError);
+}
+
+std::unique_ptr<LegVelocityFactor> legFactor(const Fixture& f, RobustLoss loss, std::mt19937& rng) {
+  LegOdometryFactorOptions lo;
+  lo.loss = loss;
+  lo.loss_scale = 1.0;
+  auto factor = std::make_unique<LegVelocityFactor>(lo, f.options.g_w, f.pre.biasGyroLin(), f.pre.biasAccLin());
+  // Samples along the interval: deltas of partial preintegrations.
+  ImuPreintegration partial(&f.options, f.pre.biasGyroLin(), f.pre.biasAccLin());
+  const auto& readings = f.pre.readings();
+  for (std::size_t k = 0; k < readings.size(); ++k) {
+    if (k % 10 == 3)
+      factor->addSample(partial.deltaTime(), partial.deltas(), randomVec(rng, 0.5), 0.2 + 0.08 * static_cast<double>(k % 10));
+    partial.integrate(readings[k].gyro, readings[k].acc, readings[k].domega_b, readings[k].dt);
+  }
+  return factor;
+}
+
+TEST(FactorJacobians, LegVelocityFactorWithoutLoss) {
+  Fixture f;
+  std::mt19937 rng(34);
+  const auto factor = legFactor(f, RobustLoss::kNone, rng);
+  EXPECT_EQ(factor->num_residuals(), 15);
+  for (int trial = 0; trial < 20; ++trial) {
+    NavBiasState s = randomState(rng);
+    s.b_g = f.pre.biasGyroLin() + randomVec(rng, 0.01);
+    double x[kStateSize];
+    packState(s, x);
+    expectJacobiansCorrect(*factor, {x}, 1e-5);
+  }
+}
+
+// With a robust loss the factor returns Ceres' corrected residual and Jacobian; the correct
+// property is Jᵀ r = ∇ ½ Σ ρ(|e_k|²), checked numerically along the tangent.
+TEST(FactorJacobians, LegVelocityFactorRobustGradient) {
+  Fixture f;
+  for (RobustLoss loss : {RobustLoss::kHuber, RobustLoss::kCauchy}) {
+    std::mt19937 rng(35);
+    const auto factor = legFactor(f, loss, rng);
+    const auto plain = legFactor(f, RobustLoss::kNone, rng);
+    std::mt19937 rng2(35);
+    const auto plain_same = legFactor(f, RobustLoss::kNone, rng2);
+    const auto rho = makeLoss(loss, 1.0);
+    auto robustCost = [&](const double* x) {
+      Eigen::VectorXd e(plain_same->num_residuals());
+      const double* p[] = {x};
+      plain_same->Evaluate(p, e.data(), nullptr);
+      double c = 0.0;
+      for (int k = 0; k < e.size() / 3; ++k) {
+        double out[3];
+        rho->Evaluate(e.segment<3>(3 * k).squaredNorm(), out);
+        c += 0.5 * out[0];
+      }
+      return c;
+    };
+    for (int trial = 0; trial < 5; ++trial) {
+      double x[kStateSize];
+      packState(randomState(rng), x);
+      Eigen::VectorXd r(factor->num_residuals());
+      RowMajorMatrix Ja(factor->num_residuals(), kStateSize), P(kStateSize, kTangentSize);
+      double* jac[] = {Ja.data()};
+      const double* p[] = {x};
+      factor->Evaluate(p, r.data(), jac);
+      kStateManifold.PlusJacobian(x, P.data());
+      const Eigen::VectorXd grad = (Ja * P).transpose() * r;
+      Eigen::VectorXd num(kTangentSize);
+      for (int c = 0; c < kTangentSize; ++c) {
+        TangentVector d = TangentVector::Zero();
+        double xp[kStateSize], xm[kStateSize];
+        const double h = 1e-6;
+        d[c] = h;
+        kStateManifold.Plus(x, d.data(), xp);
+        d[c] = -h;
+        kStateManifold.Plus(x, d.data(), xm);
+        num[c] = (robustCost(xp) - robustCost(xm)) / (2 * h);
+      }
+      EXPECT_LT((grad - num).norm(), 1e-5 * (1.0 + num.norm())) << robustLossName(loss);
+      // The loss really changes the cost (the residuals are outside the quadratic region).
+      Eigen::VectorXd e(plain->num_residuals());
+      plain->Evaluate(p, e.data(), nullptr);
+      EXPECT_LT(r.squaredNorm(), 0.9 * e.squaredNorm());
+    }
+  }
+}
+
+TEST(FactorJacobians, LegVelocityPredictionMatchesImuPrediction) {
+  Fixture f;
+  LegOdometryFactorOptions lo;
+  lo.loss = RobustLoss::kNone;
+  LegVelocityFactor factor(lo, f.options.g_w, f.pre.biasGyroLin(), f.pre.biasAccLin());
+  factor.addSample(f.pre.deltaTime(), f.pre.deltas(), Vec3::Zero(), 1.0);
+  std::mt19937 rng(36);
+  const NavBiasState s = randomState(rng);
+  double x[kStateSize];
+  packState(s, x);
+  const PredictedState p = f.pre.predict(s.R_w_b, s.p_w_b, s.v_w_b, s.b_g, s.b_a);
+  EXPECT_LT((factor.predictedVelocity(x, 0) - p.R_w_b.transpose() * p.v_w_b).norm(), 1e-12);
+}
+
+TEST(ContactWeights, BinaryAndSoft) {
+  ContactWeightOptions o;
+  o.soft = false;
+  EXPECT_EQ(forceContactProbability(o.force_threshold + 1.0, o), 1.0);
+  EXPECT_EQ(forceContactProbability(o.force_threshold - 1.0, o), 0.0);
+  EXPECT_EQ(consistencyProbability(10.0, o), 1.0);
+  o.soft = true;
+  EXPECT_NEAR(forceContactProbability(o.force_threshold, o), 0.5, 1e-12);
+  EXPECT_GT(forceContactProbability(300.0, o), 0.999);
+  EXPECT_LT(forceContactProbability(0.0, o), 0.02);
+  EXPECT_NEAR(consistencyProbability(o.consistency_sigma, o), std::exp(-0.5), 1e-12);
+  o.use_consistency = false;
+  EXPECT_EQ(consistencyProbability(10.0, o), 1.0);
+  const Vec3 v[] = {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(5, 5, 5)};
+  const double w[] = {0.5, 0.25, 0.0};
+  const auto c = combineLegVelocities(v, w);
+  EXPECT_LT((c.v_b - Vec3(2.0 / 3.0, 1.0 / 3.0, 0.0)).norm(), 1e-12);
+  EXPECT_EQ(c.weight, 0.5);
+  o.force_scale = 0.0;
+  EXPECT_THROW(o.validate(), InputError);
+}
+
+}  // namespace
+}  // namespace proprio::factors
