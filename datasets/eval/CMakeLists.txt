@@ -5,4 +5,5 @@ proprio_library(NAME eval
     src/association.cpp
     src/evaluate.cpp
     src/report.cpp
+    src/run_folder.cpp
   DEPS proprio::datasets nlohmann_json::nlohmann_json)

@@ -4,5 +4,6 @@ proprio_test(NAME test_eval
     test_alignment.cpp
     test_metrics.cpp
     test_report.cpp
+    test_render.cpp
   DEPS proprio::eval
   TIMEOUT 120)

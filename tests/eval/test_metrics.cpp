@@ -46,9 +46,13 @@ TEST(Metrics, PerfectEstimateHasZeroError) {
   ASSERT_EQ(r.at("segments").size(), 1u);
   EXPECT_EQ(r.at("segments")[0].at("label"), "rigid");
   EXPECT_TRUE(r.at("terrains").contains("rigid"));
-  // Walking at 0.3 m/s for 30 s: about 9 m (the key points average +-0.5 s, so the ends lose a
-  // little).
-  EXPECT_NEAR(at(o, "distance_m"), 0.3 * kDuration, 0.3);
+  // Walking at 0.3 m/s for 30 s with gait sway: the smoothed path is the forward walk between
+  // the first and last key points (their mean times 0.25 s inside the ends): 0.3 (30 - 0.5) m,
+  // while the raw polyline through every sample is longer.
+  double raw = 0.0;
+  for (std::size_t k = 1; k < ds.groundtruth->size(); ++k) raw += (ds.groundtruth->p_w_b[k] - ds.groundtruth->p_w_b[k - 1]).norm();
+  EXPECT_NEAR(at(o, "distance_m"), 0.3 * (kDuration - 0.5), 0.01 * 0.3 * kDuration);
+  EXPECT_GT(raw, at(o, "distance_m") * 1.03);
 }
 
 TEST(Metrics, ConstantOffsetIsRemovedByEveryAlignment) {

@@ -86,35 +86,43 @@ struct Prepared {
   }
 };
 
+/// Ground-truth path length at every associated sample: key points every `step` seconds, each the
+/// mean time and mean position of the samples within +-step/2 of its nominal time; the length of
+/// the polyline through them, interpolated linearly in time between key points (held before the
+/// first and after the last).
 std::vector<double> cumulativePath(const AssociatedTrajectory& a, double step) {
   const std::size_t n = a.size();
   std::vector<double> path(n, 0.0);
   if (n == 0) return path;
-  // Prefix sums of the ground-truth positions for the key-point means.
-  std::vector<Vec3> prefix(n + 1, Vec3::Zero());
-  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + a.p_gt[i];
+  std::vector<double> key_t, key_len;
+  Vec3 prev = Vec3::Zero();
   const double t0 = a.t.front();
-  auto keyPoint = [&](double tau) -> Vec3 {
-    const auto lo = static_cast<std::size_t>(std::lower_bound(a.t.begin(), a.t.end(), tau - 0.5 * step) - a.t.begin());
-    const auto hi = static_cast<std::size_t>(std::upper_bound(a.t.begin(), a.t.end(), tau + 0.5 * step) - a.t.begin());
-    if (hi <= lo) {
-      const std::size_t i = std::min(lo, n - 1);
-      return a.p_gt[i];
+  std::size_t i = 0;
+  for (long m = 0; i < n; ++m) {
+    const double hi = t0 + (static_cast<double>(m) + 0.5) * step;
+    Vec3 sum_p = Vec3::Zero();
+    double sum_t = 0.0;
+    std::size_t count = 0;
+    for (; i < n && a.t[i] < hi; ++i, ++count) {
+      sum_p += a.p_gt[i];
+      sum_t += a.t[i];
     }
-    return (prefix[hi] - prefix[lo]) / static_cast<double>(hi - lo);
-  };
-  double length = 0.0;
-  long m = 0;
-  Vec3 prev = keyPoint(t0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const long mi = static_cast<long>(std::floor((a.t[i] - t0) / step));
-    while (m < mi) {
-      ++m;
-      const Vec3 next = keyPoint(t0 + static_cast<double>(m) * step);
-      length += (next - prev).norm();
-      prev = next;
+    if (count == 0) continue;
+    const Vec3 p = sum_p / static_cast<double>(count);
+    key_len.push_back(key_t.empty() ? 0.0 : key_len.back() + (p - prev).norm());
+    key_t.push_back(sum_t / static_cast<double>(count));
+    prev = p;
+  }
+  std::size_t m = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = a.t[k];
+    while (m + 1 < key_t.size() && key_t[m + 1] <= t) ++m;
+    if (t <= key_t.front() || m + 1 >= key_t.size()) {
+      path[k] = t <= key_t.front() ? 0.0 : key_len.back();
+    } else {
+      const double u = (t - key_t[m]) / (key_t[m + 1] - key_t[m]);
+      path[k] = key_len[m] + u * (key_len[m + 1] - key_len[m]);
     }
-    path[i] = length;
   }
   return path;
 }
