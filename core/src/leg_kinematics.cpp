@@ -134,8 +134,12 @@ void legBiasTorques(const Leg& leg, const LegVectorRef& q_leg, const LegVectorRe
 Vec3 grfFromTorques(const LegJacobian& J_b_foot, const LegVectorRef& tau_leg, const LegVectorRef& h_leg) {
   const LegVector rhs = -(tau_leg - h_leg);
   if (J_b_foot.cols() == 3) {
+    // A rank-revealing solve, not LU: at a singular pose (e.g. HyQ's straight leg at q = 0, where
+    // J has an exact zero row) LU divided by a zero pivot and returned inf/NaN; the complete
+    // orthogonal decomposition returns the minimum-norm force there and the exact inverse
+    // otherwise.
     const Mat3 Jt = J_b_foot.transpose();
-    return Jt.partialPivLu().solve(Vec3(rhs));
+    return Eigen::CompleteOrthogonalDecomposition<Mat3>(Jt).solve(Vec3(rhs));
   }
   using JtType = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, kMaxLegDof, 3>;
   const JtType Jt = J_b_foot.transpose();

@@ -478,5 +478,22 @@ TEST(LegDynamics, GroundReactionForceFromTorques) {
   EXPECT_LT((grfFromTorques(J, VectorXd(h - J.transpose() * (F + F_y)), h) - F).norm(), 1e-10 * F.norm());
 }
 
+TEST(LegDynamics, GroundReactionForceAtASingularPoseIsFinite) {
+  // HyQ at q = 0: the leg is straight, J has a zero z row (a vertical force makes no torque).
+  // The result is the minimum-norm force: the horizontal components are recovered, z = 0.
+  const RobotModel m = test::hyq().build();
+  for (const Leg& leg : m.legs()) {
+    const Eigen::Vector3d q = Eigen::Vector3d::Zero();
+    const LegJacobian J = footJacobian(leg, q);
+    EXPECT_LT(J.row(2).norm(), 1e-15);
+    const Vec3 F(40.0, -25.0, 300.0);
+    const Eigen::Vector3d h(1.0, -2.0, 0.5);
+    const Eigen::Vector3d tau = h - J.transpose() * F;
+    const Vec3 F_back = grfFromTorques(J, tau, h);
+    ASSERT_TRUE(F_back.allFinite()) << leg.name << ": " << F_back.transpose();
+    EXPECT_LT((F_back - Vec3(F.x(), F.y(), 0.0)).norm(), 1e-9) << leg.name << ": " << F_back.transpose();
+  }
+}
+
 }  // namespace
 }  // namespace proprio

@@ -83,7 +83,8 @@ void legBiasTorques(const Leg& leg, const LegVectorRef& q_leg, const LegVectorRe
 /// Ground reaction force on the foot from joint torques (the paper's eq. 3 without alpha):
 ///   F_b = -(J^T)^+ (tau - h),
 /// the exact inverse for a square J, least squares for dof > 3 and the minimum-norm solution for
-/// dof < 3 (complete orthogonal decomposition). [N], base frame.
+/// dof < 3 or a singular J (complete orthogonal decomposition; a straight leg gives no vertical
+/// force, never inf/NaN). [N], base frame.
 Vec3 grfFromTorques(const LegJacobian& J_b_foot, const LegVectorRef& tau_leg, const LegVectorRef& h_leg);
 
 }  // namespace proprio
