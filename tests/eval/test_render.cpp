@@ -118,6 +118,31 @@ TEST(Render, BadRunFolderExitsWithTwoAndWritesNothing) {
   EXPECT_FALSE(fs::exists(tmp.path() / "run" / "figures"));
 }
 
+TEST(Notebooks, AreCurrentAndRunOnARunFolder) {
+  // The committed notebooks are what build_notebooks.py writes, and every code cell runs (in
+  // order, one namespace, as a kernel would) on a run folder. No Jupyter kernel is needed.
+  const fs::path dir = fs::path(PROPRIO_SOURCE_DIR) / "notebooks_export";
+  std::string log;
+  ASSERT_EQ(run("/usr/bin/python3 '" + (dir / "build_notebooks.py").string() + "' --check 2>&1", &log), 0) << log;
+  test::TempDir tmp;
+  const fs::path out = test::writeFixtureRun(tmp.path());
+  const std::string cmd =
+      "cd '" + dir.string() + "' && PROPRIO_RUNS='" + out.string() +
+      "' MPLBACKEND=Agg /usr/bin/python3 -c \"import nbformat\n"
+      "for name in ('figures.ipynb', 'metrics.ipynb'):\n"
+      "    nb = nbformat.read(name, as_version=4)\n"
+      "    nbformat.validate(nb)\n"
+      "    ns = {'__name__': '__main__'}\n"
+      "    for c in nb.cells:\n"
+      "        if c.cell_type == 'code':\n"
+      "            exec(compile(c.source, name, 'exec'), ns)\n"
+      "    print('NOTEBOOK OK', name)\n\" 2>&1";
+  ASSERT_EQ(run(cmd, &log), 0) << log;
+  EXPECT_NE(log.find("NOTEBOOK OK figures.ipynb"), std::string::npos) << log;
+  EXPECT_NE(log.find("NOTEBOOK OK metrics.ipynb"), std::string::npos) << log;
+  EXPECT_NE(log.find("filter soft [4.0, 9.0) s z drift 0.6 m/min"), std::string::npos) << log;
+}
+
 TEST(Exports, TumAndCsvCarryTheEvaluatedTrajectory) {
   test::TempDir tmp;
   const fs::path out = test::writeFixtureRun(tmp.path());
