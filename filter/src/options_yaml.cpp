@@ -1,7 +1,6 @@
 #include "proprio/filter/options_yaml.hpp"
 
-#include <functional>
-#include <sstream>
+#include <charconv>
 #include <variant>
 #include <vector>
 
@@ -130,11 +129,11 @@ void readInto(const std::vector<Entry>& entries, const YAML::Node& node, const s
   }
 }
 
+// Shortest round-trip decimal form, so that reading the YAML back gives the same double.
 std::string number(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
 }
 
 void write(const std::vector<Entry>& entries, int indent, std::string& out) {

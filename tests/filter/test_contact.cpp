@@ -47,12 +47,12 @@ GrfCase makeCase(const RobotModel& m, std::mt19937& rng, const std::vector<Vec3>
   return c;
 }
 
-TEST(Contact, DefaultThresholdIsAFifthOfTheStaticLoadPerLeg) {
+TEST(Contact, DefaultThresholdIsThreeTenthsOfTheStaticLoadPerLeg) {
   const RobotModel m = loadShippedRobot("hyq");
   ContactDetector d(m, ContactOptions{}, kStandardGravity);
-  EXPECT_NEAR(d.epsilon(), 0.2 * m.totalMass() * kStandardGravity / 4.0, 1e-12);
-  EXPECT_GT(d.epsilon(), 30.0);  // HyQ: ~ 85 kg -> ~ 42 N
-  EXPECT_LT(d.epsilon(), 50.0);
+  EXPECT_NEAR(d.epsilon(), 0.3 * m.totalMass() * kStandardGravity / 4.0, 1e-12);
+  EXPECT_GT(d.epsilon(), 55.0);  // HyQ: ~ 86 kg -> ~ 63 N
+  EXPECT_LT(d.epsilon(), 70.0);
   ContactOptions abs;
   abs.epsilon_n = 75.0;
   EXPECT_DOUBLE_EQ(ContactDetector(m, abs, kStandardGravity).epsilon(), 75.0);

@@ -1,0 +1,140 @@
+// ProprioFilter::update: the whole per-sample pipeline (GRF + contact + leg odometry + NLO + XKF +
+// LTV KF) on a simulated HyQ trot (noisy KVH data), and its components alone. Target: <= 2 us per
+// 1 kHz sample (>= 500x real time). For context, the IIT offline benchmark reports 10 us per update
+// for MUSE and 20 us for an invariant EKF.
+#include <benchmark/benchmark.h>
+
+#include <memory>
+
+#include "proprio/datasets/io.hpp"
+#include "proprio/filter/proprio_filter.hpp"
+#include "proprio/sim/simulator.hpp"
+
+namespace {
+
+using namespace proprio;
+
+struct Log {
+  data::Dataset dataset;
+  std::vector<filter::FilterInput> inputs;
+  std::vector<Eigen::VectorXd> q, qd, tau;
+};
+
+const Log& trotLog() {
+  static const Log log = [] {
+    sim::SimOptions o;
+    o.duration_s = 12.0;
+    o.seed = 3;
+    Log l;
+    l.dataset = sim::simulate(o).dataset;
+    data::SensorPlayback playback(l.dataset);
+    data::SensorFrame f;
+    while (playback.next(f)) {
+      l.q.emplace_back(f.q);
+      l.qd.emplace_back(f.qd);
+      l.tau.emplace_back(f.tau);
+      filter::FilterInput in;
+      in.t = f.t;
+      in.gyro = f.gyro;
+      in.acc = f.acc;
+      l.inputs.push_back(in);
+    }
+    for (std::size_t k = 0; k < l.inputs.size(); ++k) {
+      const auto n = l.q[k].size();
+      new (&l.inputs[k].q) Eigen::Map<const Eigen::VectorXd>(l.q[k].data(), n);
+      new (&l.inputs[k].qd) Eigen::Map<const Eigen::VectorXd>(l.qd[k].data(), n);
+      new (&l.inputs[k].tau) Eigen::Map<const Eigen::VectorXd>(l.tau[k].data(), n);
+    }
+    return l;
+  }();
+  return log;
+}
+
+ImuExtrinsics mountOf(const data::Dataset& ds) {
+  ImuExtrinsics m;
+  m.R_b_imu = ds.meta.R_b_imu;
+  m.p_b_imu = ds.meta.p_b_imu;
+  return m;
+}
+
+// The log replayed with time stamps shifted by its length on every pass, so that the filter sees
+// one long, increasing stream.
+void BM_FilterUpdate(benchmark::State& state) {
+  const Log& log = trotLog();
+  filter::ProprioFilter f(log.dataset.robot, mountOf(log.dataset), filter::FilterOptions{});
+  const double span = log.inputs.back().t - log.inputs.front().t + 1e-3;
+  std::size_t k = 0;
+  double offset = 0.0;
+  for (auto _ : state) {
+    filter::FilterInput in = log.inputs[k];
+    in.t += offset;
+    benchmark::DoNotOptimize(f.update(in));
+    if (++k == log.inputs.size()) {
+      k = 0;
+      offset += span;
+    }
+  }
+  state.counters["x_real_time"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * 1e-3, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_FilterUpdate);
+
+void BM_ContactDetector(benchmark::State& state) {
+  const Log& log = trotLog();
+  const RobotModel& m = *log.dataset.robot;
+  filter::ContactDetector d(m, filter::ContactOptions{}, kStandardGravity);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto& in = log.inputs[k];
+    d.update(in.t, in.q, in.qd, in.tau, in.gyro, Vec3(0, 0, -kStandardGravity));
+    benchmark::DoNotOptimize(d.leg(0).force_norm);
+    if (++k == log.inputs.size()) k = 0;
+  }
+}
+BENCHMARK(BM_ContactDetector);
+
+void BM_LegOdometry(benchmark::State& state) {
+  const Log& log = trotLog();
+  filter::LegOdometry lo(*log.dataset.robot);
+  bool stance[4] = {true, false, false, true};
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto& in = log.inputs[k];
+    benchmark::DoNotOptimize(lo.update(in.q, in.qd, in.gyro, stance));
+    if (++k == log.inputs.size()) k = 0;
+  }
+}
+BENCHMARK(BM_LegOdometry);
+
+void BM_NloXkf(benchmark::State& state) {
+  const Log& log = trotLog();
+  filter::AttitudeObserver nlo(filter::NloOptions{}, Vec3::UnitZ());
+  filter::AttitudeXkf xkf(filter::XkfOptions{}, Vec3::UnitZ(), kStandardGravity);
+  nlo.reset(Mat3::Identity(), Vec3::Zero());
+  xkf.reset(Mat3::Identity(), Vec3::Zero());
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto& in = log.inputs[k];
+    nlo.update(in.gyro, in.acc, 1e-3);
+    xkf.update(in.gyro, in.acc, 1e-3, nlo.rotation(), nlo.bias());
+    benchmark::DoNotOptimize(xkf.rotation().data());
+    if (++k == log.inputs.size()) k = 0;
+  }
+}
+BENCHMARK(BM_NloXkf);
+
+void BM_LtvKf(benchmark::State& state) {
+  filter::LtvKalmanFilter kf(filter::LtvKfOptions{});
+  const Mat3 R = kf.legOdometryCovariance(1e-3);
+  double s = 0.0;
+  for (auto _ : state) {
+    s += 1e-3;
+    kf.predict(Vec3(std::sin(s), 0.1, 0.0), 1e-3);
+    benchmark::DoNotOptimize(kf.updateVelocity(Vec3(0.01, 0.0, std::cos(s)), R));
+  }
+}
+BENCHMARK(BM_LtvKf);
+
+}  // namespace
+
+BENCHMARK_MAIN();

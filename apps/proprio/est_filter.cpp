@@ -1,0 +1,136 @@
+// The paper's causal estimator (proprio::filter::ProprioFilter) as a `proprio run` estimator:
+// reads the `filter:` section of the configuration, replays the dataset through SensorPlayback
+// sample by sample and collects the trajectory, contacts and raw leg odometry at the IMU rate.
+#include <yaml-cpp/yaml.h>
+
+#include "estimators.hpp"
+#include "proprio/datasets/io.hpp"
+#include "proprio/filter/options_yaml.hpp"
+#include "proprio/filter/proprio_filter.hpp"
+
+namespace proprio::cli {
+
+namespace {
+
+// A YAML tree as JSON: maps and sequences kept, scalars as bool, number or string.
+nlohmann::json yamlToJson(const YAML::Node& n) {
+  if (n.IsMap()) {
+    nlohmann::json j = nlohmann::json::object();
+    for (auto it = n.begin(); it != n.end(); ++it) j[it->first.as<std::string>()] = yamlToJson(it->second);
+    return j;
+  }
+  if (n.IsSequence()) {
+    nlohmann::json j = nlohmann::json::array();
+    for (const auto& c : n) j.push_back(yamlToJson(c));
+    return j;
+  }
+  if (!n.IsScalar()) return nullptr;
+  const std::string s = n.Scalar();
+  if (s == "true") return true;
+  if (s == "false") return false;
+  try {
+    std::size_t pos = 0;
+    const double v = std::stod(s, &pos);
+    if (pos == s.size()) return v;
+  } catch (const std::exception&) {
+  }
+  return s;
+}
+
+EstimatorOutput runFilter(const data::Dataset& ds, const YAML::Node& section, const std::string& file,
+                          nlohmann::json& used_config, const std::function<void(double)>& progress) {
+  const filter::FilterOptions options = filter::filterOptionsFromYaml(section, file);
+  used_config = yamlToJson(YAML::Load(filter::filterOptionsToYaml(options)));
+  ImuExtrinsics mount;
+  mount.R_b_imu = ds.meta.R_b_imu;
+  mount.p_b_imu = ds.meta.p_b_imu;
+  filter::ProprioFilter f(ds.robot, mount, options);
+  const RobotModel& model = *ds.robot;
+
+  data::SensorPlayback playback(ds);
+  const std::size_t n = playback.size();
+  EstimatorOutput out;
+  data::Trajectory& traj = out.trajectory;
+  traj.estimator = "filter";
+  traj.reserve(n, /*with_biases=*/false, /*with_covariance=*/true);
+  traj.gyro_bias.reserve(n);
+  traj.var_gyro_bias.reserve(n);
+  data::ContactEstimates contacts;
+  for (const auto& leg : model.legs()) contacts.feet.push_back(leg.name);
+  const auto nl = static_cast<Eigen::Index>(model.numLegs());
+  contacts.alpha.resize(nl, static_cast<Eigen::Index>(n));
+  contacts.force_norm.resize(nl, static_cast<Eigen::Index>(n));
+  contacts.t.reserve(n);
+  data::LegOdometryLog legodom;
+  legodom.t.reserve(n);
+  legodom.v_b.reserve(n);
+  legodom.v_w.reserve(n);
+  legodom.n_stance.reserve(n);
+
+  data::SensorFrame frame;
+  std::size_t k = 0;
+  const std::size_t progress_every = std::max<std::size_t>(1, n / 200);
+  while (playback.next(frame)) {
+    const filter::FilterInput in{frame.t,
+                                 frame.gyro,
+                                 frame.acc,
+                                 {frame.q.data(), frame.q.size()},
+                                 {frame.qd.data(), frame.qd.size()},
+                                 {frame.tau.data(), frame.tau.size()},
+                                 nullptr};
+    if (f.update(in)) {
+      traj.t.push_back(frame.t);
+      traj.p_w_b.push_back(f.position());
+      traj.q_w_b.push_back(quaternionFromRotation(f.rotation()));
+      traj.v_w_b.push_back(f.velocity());
+      traj.gyro_bias.push_back(f.gyroBiasImu());
+      traj.var_p.push_back(f.varPosition());
+      traj.var_v.push_back(f.varVelocity());
+      traj.var_theta.push_back(f.varAttitude());
+      // Bias covariance rotated from the base into the IMU frame (only its diagonal is stored).
+      const Mat3 P_bb = f.xkf().covariance().bottomRightCorner<3, 3>();
+      traj.var_gyro_bias.push_back(options.xkf.enabled
+                                       ? Vec3((mount.R_b_imu.transpose() * P_bb * mount.R_b_imu).diagonal())
+                                       : Vec3::Zero());
+      const auto col = static_cast<Eigen::Index>(contacts.t.size());
+      contacts.t.push_back(frame.t);
+      for (Eigen::Index l = 0; l < nl; ++l) {
+        const auto& c = f.contacts().leg(static_cast<int>(l));
+        contacts.alpha(l, col) = c.alpha ? 1 : 0;
+        contacts.force_norm(l, col) = c.force_norm;
+      }
+      legodom.t.push_back(frame.t);
+      legodom.v_b.push_back(f.legOdometry().velocity());
+      legodom.v_w.push_back(f.rotation() * f.legOdometry().velocity());
+      legodom.n_stance.push_back(f.legOdometry().numStance());
+    }
+    if (++k % progress_every == 0 && progress) progress(static_cast<double>(k) / static_cast<double>(n));
+  }
+  contacts.alpha.conservativeResize(nl, static_cast<Eigen::Index>(contacts.t.size()));
+  contacts.force_norm.conservativeResize(nl, static_cast<Eigen::Index>(contacts.t.size()));
+  out.contacts = std::move(contacts);
+  out.legodom = std::move(legodom);
+
+  const filter::FilterStats& s = f.stats();
+  out.stats = {{"samples", s.samples},
+               {"rejected_samples", s.rejected_samples},
+               {"time_gaps", s.time_gaps},
+               {"nlo_gravity_rejected", s.nlo_gravity_rejected},
+               {"xkf_rejected", s.xkf_rejected},
+               {"legodom_updates", s.legodom_updates},
+               {"legodom_missing", s.legodom_missing},
+               {"legodom_rejected", s.legodom_rejected},
+               {"contact_threshold_n", f.contacts().epsilon()},
+               {"rejected_measurements", s.rejected_samples + s.nlo_gravity_rejected + s.xkf_rejected + s.legodom_rejected}};
+  return out;
+}
+
+PROPRIO_ESTIMATOR({"filter",
+                   "The paper's causal estimator: GRF contact, leg odometry, NLO + XKF attitude, LTV KF",
+                   10,
+                   [] { return filter::filterOptionsToYaml(filter::FilterOptions{}); },
+                   runFilter});
+
+}  // namespace
+
+}  // namespace proprio::cli
