@@ -10,6 +10,7 @@
 
 #include "proprio/core/error.hpp"
 #include "proprio/datasets/outputs.hpp"
+#include "test_util.hpp"
 
 namespace fs = std::filesystem;
 using namespace proprio;
@@ -18,8 +19,7 @@ using namespace proprio::data;
 namespace {
 
 fs::path tempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("proprio_test_outputs_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
+  const fs::path d = proprio::test::tempDir("outputs_" + name);
   fs::create_directories(d);
   return d;
 }
