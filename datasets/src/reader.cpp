@@ -101,6 +101,7 @@ DatasetMeta readMeta(const fs::path& meta_path) {
     throw yaml::errorAt(rot, file, ErrorKind::kBadValue, buf);
   }
   meta.R_b_imu = rotationFromQuaternion(q);
+  meta.q_b_imu_as_read = q;
 
   const YAML::Node terrain = yaml::require(root, "terrain", file);
   meta.terrain = asString(terrain, file, "terrain");

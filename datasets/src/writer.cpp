@@ -55,7 +55,9 @@ std::string metaYaml(const DatasetMeta& m) {
     y += "robot: {config: " + quoted(m.robot_config) + "}\n";
   else
     y += "robot: {name: " + quoted(m.robot) + "}\n";
-  const Quat q = quaternionFromRotation(m.R_b_imu);
+  // The quaternion that was read, while it still gives R_b_imu exactly (byte-identical rewrite);
+  // otherwise the one of R_b_imu.
+  const Quat q = rotationFromQuaternion(m.q_b_imu_as_read) == m.R_b_imu ? m.q_b_imu_as_read : quaternionFromRotation(m.R_b_imu);
   y += "imu:\n";
   y += "  name: " + quoted(m.imu_name) + "\n";
   y += "  position: [" + num(m.p_b_imu.x(), "imu position") + ", " + num(m.p_b_imu.y(), "imu position") + ", " +

@@ -50,7 +50,13 @@ TEST(Dataset, RoundTripIsBitIdentical) {
   EXPECT_EQ(back.meta.format_version, 1);
   EXPECT_EQ(back.meta.robot, "hyq");
   EXPECT_EQ(back.meta.imu_name, ds.meta.imu_name);
-  EXPECT_TRUE(back.meta.R_b_imu == ds.meta.R_b_imu);
+  // R_b_imu is stored as a quaternion: equal to rounding on the first trip ...
+  EXPECT_LT((back.meta.R_b_imu - ds.meta.R_b_imu).cwiseAbs().maxCoeff(), 4.5e-16);
+  EXPECT_NEAR(back.meta.R_b_imu.determinant(), 1.0, 1e-15);
+  // ... and bit-identical from then on.
+  const fs::path dir2 = tempDir("roundtrip2");
+  writeDataset(back, dir2);
+  EXPECT_TRUE(readDataset(dir2).meta.R_b_imu == back.meta.R_b_imu);
   EXPECT_TRUE(back.meta.p_b_imu == ds.meta.p_b_imu);
   EXPECT_EQ(back.meta.terrain, "mixed");
   ASSERT_EQ(back.meta.segments.size(), 2u);

@@ -102,8 +102,11 @@ std::vector<Case> corpus() {
                  replaceText(d / "meta.yaml", "terrain: mixed\n", "");
                  return find(d / "meta.yaml", "format_version");  // the top-level map starts here (line 2)
                }});
-  c.push_back({"meta_non_unit_imu_quaternion", "meta.yaml", ErrorKind::kBadValue,
-               [](const fs::path& d) { return replaceText(d / "meta.yaml", "[1, 0, 0, 0]", "[0.9, 0, 0, 0]"); }});
+  c.push_back({"meta_non_unit_imu_quaternion", "meta.yaml", ErrorKind::kBadValue, [](const fs::path& d) {
+                 const std::string t = slurp(d / "meta.yaml");
+                 const std::size_t b = t.find('[', t.find("rotation_wxyz:"));
+                 return replaceText(d / "meta.yaml", t.substr(b, t.find(']', b) + 1 - b), "[0.9, 0, 0, 0]");
+               }});
   c.push_back({"meta_unknown_segment_label", "meta.yaml", ErrorKind::kBadValue, [](const fs::path& d) {
                  const Pos p = replaceText(d / "meta.yaml", "label: rigid", "label: gravel");
                  return Pos{p.line, p.column + 7};

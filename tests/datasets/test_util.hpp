@@ -100,6 +100,7 @@ inline bool bitEqual(double a, double b) { return std::memcmp(&a, &b, sizeof a) 
 /// A small valid HyQ dataset: IMU at 1 kHz from t = 0.0123 s, joints at 500 Hz from 0.0150 s,
 /// ground truth at 200 Hz with velocity, contacts at 500 Hz, two terrain segments. Values are
 /// pseudo-random doubles with full precision (fixed seed), so round trips test every digit.
+/// The IMU mount is the HyQ KVH one (rotated), so the meta's rotation goes through a quaternion.
 inline data::Dataset smallDataset(std::size_t n_imu = 40, std::size_t n_joints = 18, unsigned seed = 42) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> N(0.0, 1.0);
@@ -108,7 +109,8 @@ inline data::Dataset smallDataset(std::size_t n_imu = 40, std::size_t n_joints =
   ds.meta.robot = "hyq";
   ds.meta.imu_name = "kvh1775";
   ds.meta.p_b_imu = Vec3(0.316, 0.0, 0.089);
-  ds.meta.R_b_imu = Mat3::Identity();
+  // The HyQ KVH mount (roll pi, yaw pi/4): a rotation whose quaternion is not exact in binary.
+  ds.meta.R_b_imu = rotationFromRollPitchYaw(M_PI, 0.0, M_PI / 4.0);
   ds.meta.terrain = "mixed";
   ds.meta.segments = {{0.0, 0.03, "rigid"}, {0.03, 0.1, "soft"}};
   ds.meta.description = "unit-test dataset: \"quoted\" text, a colon: and a \\ backslash";

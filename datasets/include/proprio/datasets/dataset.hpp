@@ -37,6 +37,11 @@ struct DatasetMeta {
   /// IMU extrinsics: the IMU frame in the base frame.
   std::string imu_name;  ///< informational, e.g. "kvh1775"
   Mat3 R_b_imu = Mat3::Identity();
+  /// The quaternion meta.yaml gave for R_b_imu (R_b_imu = rotationFromQuaternion of it), kept so
+  /// that rewriting a dataset that was read gives byte-identical files. R_b_imu is what counts:
+  /// the writer uses this quaternion only while rotationFromQuaternion(q) still equals R_b_imu
+  /// exactly, else quaternionFromRotation(R_b_imu).
+  Quat q_b_imu_as_read = Quat::Identity();
   Vec3 p_b_imu = Vec3::Zero();  ///< [m]
   std::string terrain = "rigid";  ///< label of the whole log: "rigid", "soft" or "mixed"
   std::vector<TerrainSegment> segments;  ///< optional; empty = the whole log is `terrain`
