@@ -10,7 +10,6 @@
 #include <memory>
 #include <random>
 #include <sstream>
-#include <cstdio>
 
 #include "proprio/core/error.hpp"
 #include "proprio/core/imu.hpp"
@@ -100,8 +99,8 @@ class MotionPlan {
     return r;
   }
 
-  // The crossing of `mixed` terrain, a 60 s cycle: rigid floor, walk onto the block, foam, back.
-  static constexpr double kCycle = 60.0;
+  // The crossing of `mixed` terrain, an 80 s cycle: rigid floor, walk onto the block, foam, back.
+  static constexpr double kCycle = 80.0;
 
  private:
   Vec3 position(double t) const {
@@ -135,13 +134,13 @@ class MotionPlan {
     return out;
   }
 
-  // 8 s on the floor, 14 s walking onto the block, 16 s on it, 14 s back, 8 s on the floor.
+  // 8 s on the floor, 24 s walking onto the block, 16 s on it, 24 s back, 8 s on the floor.
   double crossing(double tm) const {
     const double c = std::fmod(tm, kCycle);
     if (c < 8.0) return 0.0;
-    if (c < 22.0) return foam_x_ * (1 - std::cos(kPi * (c - 8.0) / 14.0)) / 2;
-    if (c < 38.0) return foam_x_;
-    if (c < 52.0) return foam_x_ * (1 + std::cos(kPi * (c - 38.0) / 14.0)) / 2;
+    if (c < 32.0) return foam_x_ * (1 - std::cos(kPi * (c - 8.0) / 24.0)) / 2;
+    if (c < 48.0) return foam_x_;
+    if (c < 72.0) return foam_x_ * (1 + std::cos(kPi * (c - 48.0) / 24.0)) / 2;
     return 0.0;
   }
 
@@ -306,7 +305,10 @@ struct LegState {
   Vec3 F_cmd = Vec3::Zero();  // commanded ground force (held over the 1 ms control period)
   FootGround ground;
   bool stance = true;
+  bool latched = false;       // stance contact point recorded
+  Vec3 x_contact = Vec3::Zero();
   double share = 1.0;  // load share weight s in (0, 1]
+  bool loading = false;  // first half of the stance
   // swing
   double t_lo = 0.0, T_sw = 0.0;
   Vec3 x_lo = Vec3::Zero();
@@ -412,6 +414,9 @@ void SimOptions::validate() const {
   if (!(step_height_m > 0.0 && step_height_m <= 0.3)) badOption("step_height_m must be in (0, 0.3]");
   nonneg(settle_s, "settle_s");
   positive(load_ramp_s, "load_ramp_s");
+  nonneg(unload_ramp_s, "unload_ramp_s");
+  if (unload_ramp_s > duty_factor / step_frequency_hz - 0.5 / step_frequency_hz + 1e-12 && unload_ramp_s > 0.0)
+    badOption("unload_ramp_s must not exceed the four-leg support time");
   if (load_ramp_s > 0.4 * duty_factor / step_frequency_hz) badOption("load_ramp_s must be at most 40% of the stance time");
   nonneg(touchdown_speed_mps, "touchdown_speed_mps");
   positive(gravity_mps2, "gravity_mps2");
@@ -422,10 +427,14 @@ void SimOptions::validate() const {
   positive(swing_stiffness_npm, "swing_stiffness_npm");
   nonneg(swing_damping_nspm, "swing_damping_nspm");
   nonneg(stance_damping_nspm, "stance_damping_nspm");
+  nonneg(stance_stiffness_npm, "stance_stiffness_npm");
+  nonneg(placement_gain_s, "placement_gain_s");
+  nonneg(placement_position_gain, "placement_position_gain");
   nonneg(height_m, "height_m");
   for (double g : {kp_height, kd_height, kp_xy, kd_xy, kp_att, kd_att}) nonneg(g, "controller gains");
   positive(friction_coeff, "friction_coeff");
   nonneg(min_normal_force_n, "min_normal_force_n");
+  nonneg(touchdown_normal_force_n, "touchdown_normal_force_n");
   if (!(std::isfinite(ground_stiffness_npm) && ground_stiffness_npm >= 1e5)) badOption("ground_stiffness_npm must be >= 1e5 N/m");
   nonneg(ground_damping_nspm, "ground_damping_nspm");
   positive(ground_shear_stiffness_npm, "ground_shear_stiffness_npm");
@@ -478,6 +487,8 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
   const double T = 1.0 / o.step_frequency_hz;
   const double T_st = o.duty_factor * T;
   const double T_sw = T - T_st;
+  // Unloading spans the four-leg support before lift-off unless the options set it (§3).
+  const double unload_ramp = o.unload_ramp_s > 0.0 ? o.unload_ramp_s : T_st - 0.5 * T;
 
   // §1 Lumped trunk: base + every leg link at the nominal stance, minus the foot masses.
   std::vector<Vec3> p_b_nom(static_cast<std::size_t>(L));
@@ -568,6 +579,8 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
   tr.omega_b.resize(n_samples);
   tr.domega_b.resize(n_samples);
   tr.a_w_b.resize(n_samples);
+  tr.mount_deflection_m.resize(n_samples);
+  tr.mount_deflection_rate_mps.resize(n_samples);
   tr.q.resize(nj, static_cast<Eigen::Index>(n_samples));
   tr.qd.resize(nj, static_cast<Eigen::Index>(n_samples));
   tr.qdd.resize(nj, static_cast<Eigen::Index>(n_samples));
@@ -608,7 +621,8 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
   Vec3 gyro_sum = Vec3::Zero(), acc_sum = Vec3::Zero();
   int sum_count = 0;
 
-  auto schedule = [&](double t, int l, bool& stance, double& share, double& phase_time) {
+  auto schedule = [&](double t, int l, bool& stance, double& share, double& phase_time, bool& loading) {
+    loading = false;
     if (t < o.settle_s) {
       stance = true;
       share = 1.0;
@@ -620,8 +634,9 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
     if (ph < o.duty_factor) {
       stance = true;
       phase_time = ph * T;  // time since touchdown
+      loading = phase_time < 0.5 * T_st;
       const double in = smoothstep(phase_time / o.load_ramp_s);
-      const double out = smoothstep((T_st - phase_time) / o.load_ramp_s);
+      const double out = smoothstep((T_st - phase_time) / unload_ramp);
       share = std::max(1e-3, std::min(in, out));
     } else {
       stance = false;
@@ -636,27 +651,34 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
     s.t_lo = t;
     s.T_sw = T_sw;
     s.x_lo = s.x;
-    // Raibert-style placement: the hip at mid-stance of the coming stance, plus a velocity
-    // feedback term.
+    // Foot placement: the hip where the plan puts the base at mid-stance of the coming stance,
+    // plus feedback on the velocity error, whose desired velocity includes a pull towards the
+    // planned position (Raibert-style; §3).
     const double t_mid = t + T_sw + 0.5 * T_st;
-    const Reference ref = plan.at(t_mid);
     const Reference ref_now = plan.at(t);
-    const Mat3 R_yaw = rotationFromRollPitchYaw(0, 0, ref.p.z());
-    const Vec3 p_b_des(ref.p.x(), ref.p.y(), 0.0);
-    Vec3 target = p_b_des + R_yaw * p_b_nom[static_cast<std::size_t>(l)];
-    const Vec3 v_err(v_w_b.x() - ref_now.v.x(), v_w_b.y() - ref_now.v.y(), 0.0);
-    target += 0.08 * v_err;
+    const Reference ref_mid = plan.at(t_mid);
+    // Heading: the actual yaw, advanced by half of the planned and of the current yaw change
+    // until mid-stance.
+    const double yaw_mid = yawFromRotation(R_w_b) + 0.5 * (ref_mid.p.z() - ref_now.p.z() + (t_mid - t) * (R_w_b * omega_b).z());
+    const Mat3 R_yaw = rotationFromRollPitchYaw(0, 0, yaw_mid);
+    const Vec3 v_err(v_w_b.x() - ref_now.v.x() - o.placement_position_gain * (ref_now.p.x() - p_w_b.x()),
+                     v_w_b.y() - ref_now.v.y() - o.placement_position_gain * (ref_now.p.y() - p_w_b.y()), 0.0);
+    Vec3 target = Vec3(ref_mid.p.x(), ref_mid.p.y(), 0.0) + R_yaw * p_b_nom[static_cast<std::size_t>(l)] +
+                  o.placement_gain_s * v_err;
     const bool foam_target = terrain.overFoam(target);
-    const bool foam_lo = terrain.overFoam(s.x);
     if (foam_target) {
       target.z() = o.foam_height_m + r_foot - 0.01;
     } else {
       target.z() = r_foot - 0.003;
     }
-    (void)foam_lo;
     s.x_td = target;
+    // Apex: a step height above the higher end, but not higher than a step height above the
+    // nominal foot level under the trunk (the trunk sits low on foam), and always 3 cm above
+    // both ends.
+    const double z_nominal = p_w_b.z() + p_b_nom[static_cast<std::size_t>(l)].z();
     s.z_apex = std::max(s.x_lo.z(), target.z()) + o.step_height_m;
-    if (has_foam) s.z_apex = std::max(s.z_apex, (foam_target || foam_lo ? o.foam_height_m : 0.0) + r_foot + 0.05);
+    s.z_apex = std::min(s.z_apex, z_nominal + o.step_height_m);
+    s.z_apex = std::max(s.z_apex, std::max(s.x_lo.z(), target.z()) + 0.03);
     s.zup = Quintic::make(s.x_lo.z(), 0.0, 0.0, s.z_apex, 0.0, 0.0, 0.5 * T_sw);
     s.zdown = Quintic::make(s.z_apex, 0.0, 0.0, target.z(), -o.touchdown_speed_mps, 0.0, 0.5 * T_sw);
   };
@@ -726,7 +748,7 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
       Eigen::Matrix<double, 6, 3> A;
       A << Mat3::Identity(), skew(s.x - p_w_b);
       Vec3 F = s.share * A.transpose() * y;
-      F.z() = std::max(F.z(), o.min_normal_force_n * s.share);
+      F.z() = std::max(F.z(), s.loading ? o.touchdown_normal_force_n : o.min_normal_force_n);
       const double ft = F.head<2>().norm();
       const double lim = o.friction_coeff * F.z();
       if (ft > lim) F.head<2>() *= lim / ft;
@@ -745,6 +767,13 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
         // Force control plus damping of the foot's velocity relative to the trunk point at it.
         const Vec3 v_att = v_w_b + R_w_b * omega_b.cross(R_w_b.transpose() * (s.x - p_w_b));
         s.F_leg = -s.F_cmd + o.stance_damping_nspm * (v_att - s.v);
+        // Stance impedance about the point where the foot made contact (it stays there on
+        // rigid ground; on foam it resists the sinking foot).
+        if (!s.latched && s.F_ground.z() > 0.0) {
+          s.latched = true;
+          s.x_contact = s.x;
+        }
+        if (s.latched) s.F_leg += o.stance_stiffness_npm * (s.x_contact - s.x);
       } else {
         Vec3 xd, vd, ad;
         swingReference(s, t, xd, vd, ad);
@@ -803,7 +832,10 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
         LegState& s = legs[static_cast<std::size_t>(l)];
         bool stance;
         double share, pt;
-        schedule(t, l, stance, share, pt);
+        bool loading;
+        schedule(t, l, stance, share, pt, loading);
+        s.loading = loading;
+        if (!s.stance && stance) s.latched = false;
         if (s.stance && !stance) {
           s.last_stance_z = s.x.z();
           s.last_on_foam = terrain.overFoam(s.x);
@@ -839,6 +871,8 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
         tr.omega_b[k] = omega_b;
         tr.domega_b[k] = domega_b;
         tr.a_w_b[k] = a_w_b;
+        tr.mount_deflection_m[k] = eta;
+        tr.mount_deflection_rate_mps[k] = eta_d;
         const auto kk = static_cast<Eigen::Index>(k);
         cs.t[k] = t_k;
         ds.joints.t[k] = t_k;

@@ -64,8 +64,9 @@ struct SimOptions {
   double duty_factor = 0.65;       ///< stance fraction of a cycle, in (0.5, 0.9)
   double step_height_m = 0.12;     ///< swing apex above the higher of lift-off and touch-down [m]
   double settle_s = 1.0;           ///< four-leg stance before the first swing [s]
-  double load_ramp_s = 0.06;       ///< time over which a foot's share of the wrench is ramped in/out [s]
-  double touchdown_speed_mps = 0.2;  ///< downward speed at the end of a swing trajectory [m/s]
+  double load_ramp_s = 0.03;       ///< time over which a new stance foot's share of the wrench ramps in [s]
+  double unload_ramp_s = 0.06;     ///< ramp-out before lift-off [s]; 0 = the whole four-leg support
+  double touchdown_speed_mps = 0.35;  ///< downward speed at the end of a swing trajectory [m/s]
   bool sensor_noise = true;        ///< false: ideal sensors (exact q, qd, tau, noise-free IMU and mocap)
 
   // --- robot body -------------------------------------------------------------------------
@@ -79,14 +80,18 @@ struct SimOptions {
   double swing_stiffness_npm = 12000.0;   ///< swing Cartesian stiffness [N/m]
   double swing_damping_nspm = 220.0;      ///< swing Cartesian damping [N s/m]
   double stance_damping_nspm = 1500.0;    ///< stance damping of the foot velocity relative to the trunk [N s/m]
+  double stance_stiffness_npm = 3000.0;    ///< stance stiffness about the contact point [N/m]
 
   // --- trunk controller -------------------------------------------------------------------
   double height_m = 0.0;  ///< base height above the stance feet centres [m]; 0 = the nominal stance's
   double kp_height = 160.0, kd_height = 24.0;  ///< [1/s^2], [1/s]
-  double kp_xy = 40.0, kd_xy = 13.0;           ///< horizontal position PD [1/s^2], [1/s]
+  double kp_xy = 80.0, kd_xy = 18.0;           ///< horizontal position PD [1/s^2], [1/s]
   double kp_att = 250.0, kd_att = 30.0;        ///< roll/pitch/yaw PD [1/s^2], [1/s]
+  double placement_gain_s = 0.08;  ///< foot placement feedback on the velocity error [s]
+  double placement_position_gain = 1.0;  ///< position error -> desired velocity in the placement [1/s]
   double friction_coeff = 0.7;     ///< friction cone used by the controller [-]
-  double min_normal_force_n = 10.0;  ///< smallest commanded normal force on a loaded foot [N]
+  double touchdown_normal_force_n = 60.0;  ///< smallest commanded normal force, first half of a stance [N]
+  double min_normal_force_n = 10.0;  ///< smallest commanded normal force, second half of a stance [N]
 
   // --- rigid ground -----------------------------------------------------------------------
   double ground_stiffness_npm = 8e5;    ///< normal contact stiffness [N/m], >= 1e5
@@ -100,7 +105,7 @@ struct SimOptions {
   double foam_stiffness_npm = 2400.0;   ///< low-strain stiffness k0 [N/m]
   double foam_densification = 2.7;      ///< a in f = k0 d (1 + a xi^3 / (1 - xi)), xi = d / H [-]
   double foam_relaxing_stiffness_npm = 4800.0;  ///< k1 of the Maxwell branch [N/m]
-  double foam_relaxing_damping_nspm = 480.0;    ///< c1 of the Maxwell branch [N s/m]
+  double foam_relaxing_damping_nspm = 240.0;    ///< c1 of the Maxwell branch [N s/m]
   double foam_compression_damping_nspm = 60.0;  ///< c_c, contact damping [N s/m]
   double foam_shear_stiffness_npm = 4000.0;  ///< in-plane stiffness [N/m]
   double foam_shear_damping_nspm = 150.0;    ///< in-plane damping [N s/m]
@@ -130,6 +135,10 @@ struct SimTruth {
   std::vector<Vec3> omega_b;    ///< [rad/s]
   std::vector<Vec3> domega_b;   ///< [rad/s^2]
   std::vector<Vec3> a_w_b;      ///< acceleration of the base origin, world [m/s^2]
+  /// The trunk's structural mode: deflection of the IMU mount along base z relative to the
+  /// rigid trunk (static sag included) and its rate. The IMU sees its acceleration; the
+  /// rigid-body truth above does not include it.
+  std::vector<double> mount_deflection_m, mount_deflection_rate_mps;
   Eigen::MatrixXd q, qd, qdd;   ///< joints x samples, model order [rad, rad/s, rad/s^2]
   /// Per leg (model order), per sample: foot centre, its velocity, the force the ground exerts
   /// on the foot (world) and the contact flag (1 when that force is non-zero).
