@@ -47,13 +47,20 @@ TEST(Report, ComparisonHasOneColumnPerEstimatorAndTerrain) {
 }
 
 TEST(Report, SameEstimatorInTwoRunsIsTaggedWithTheRun) {
+  // One terrain per run covering every sample: "all" would repeat it and is left out.
   json a{{"overall", metricSet(1.0, 0.5)}, {"terrains", {{"rigid", metricSet(1.0, 0.5)}}}};
   json b{{"overall", metricSet(2.0, 0.5)}, {"terrains", {{"soft", metricSet(2.0, 0.5)}}}};
   const ComparisonTable t = buildComparison({{"filter", "rigid_run", a}, {"filter", "soft_run", b}});
-  ASSERT_EQ(t.columns.size(), 4u);
+  ASSERT_EQ(t.columns.size(), 2u);
   EXPECT_EQ(t.columns[0].estimator, "filter [rigid_run]");
-  EXPECT_EQ(t.columns[3].estimator, "filter [soft_run]");
-  EXPECT_EQ(t.columns[3].terrain, "soft");
+  EXPECT_EQ(t.columns[0].terrain, "rigid");
+  EXPECT_EQ(t.columns[1].estimator, "filter [soft_run]");
+  EXPECT_EQ(t.columns[1].terrain, "soft");
+  EXPECT_DOUBLE_EQ(t.values[1][0], 2.0);
+  // A terrain that covers only part of the run keeps the "all" column.
+  json c = b;
+  c["terrains"]["soft"]["samples"] = 4;
+  EXPECT_EQ(buildComparison({{"filter", "x", c}}).columns.size(), 2u);
 }
 
 TEST(Report, PrintedTableHasOverallAndSegments) {

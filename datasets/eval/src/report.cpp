@@ -130,7 +130,11 @@ ComparisonTable buildComparison(const std::vector<ComparisonEntry>& entries) {
   std::vector<const json*> sets;
   for (const auto& e : entries) {
     const std::string name = runs_of[e.estimator].size() > 1 ? e.estimator + " [" + e.run + "]" : e.estimator;
-    if (e.metrics.contains("overall")) {
+    // "all" repeats the terrain's column when the run has one terrain covering every sample.
+    const json* terrains = e.metrics.contains("terrains") ? &e.metrics["terrains"] : nullptr;
+    const bool single = terrains && terrains->size() == 1 && e.metrics.contains("overall") &&
+                        terrains->begin()->value("samples", -1) == e.metrics["overall"].value("samples", -2);
+    if (e.metrics.contains("overall") && !single) {
       t.columns.push_back({name, "all"});
       sets.push_back(&e.metrics["overall"]);
     }

@@ -4,8 +4,9 @@
 // ground-truth stamp t_g that lies inside the estimate's span [t_est_first, t_est_last]:
 //   with t_k <= t_g <= t_k+1 and u = (t_g - t_k) / (t_k+1 - t_k),
 //   p, v, variances: linear  x = (1 - u) x_k + u x_k+1;  attitude: slerp(q_k, q_k+1, u).
-// A stamp whose enclosing estimate step is longer than max_gap_s is skipped (counted in
-// `skipped_in_gap`): nothing is interpolated across a hole in the estimate.
+// A stamp equal to an estimate stamp takes that sample as it is. A stamp whose enclosing estimate
+// step is longer than max_gap_s is skipped (counted in `skipped_in_gap`): nothing is
+// interpolated across a hole in the estimate.
 // Ground-truth velocity is the file's v_w_b when present, otherwise the central difference of
 // the ground-truth positions (one-sided at the ends).
 #pragma once

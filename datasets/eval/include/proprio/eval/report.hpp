@@ -36,8 +36,9 @@ struct ComparisonEntry {
 };
 
 /// estimator x terrain x metric: one column per (estimator, terrain) with terrain "all" (the
-/// "overall" set) and every label of "terrains". An estimator name that occurs in more than one
-/// run is written "name [run]".
+/// "overall" set) and every label of "terrains"; "all" is left out when a run has one terrain
+/// label covering every sample (it would repeat that column). An estimator name that occurs in
+/// more than one run is written "name [run]".
 struct ComparisonTable {
   struct Column {
     std::string estimator;
