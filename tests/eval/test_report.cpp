@@ -28,6 +28,7 @@ TEST(Report, MetricFieldsFlattenArraysInDocumentedOrder) {
 TEST(Report, ComparisonHasOneColumnPerEstimatorAndTerrain) {
   json a{{"overall", metricSet(1.0, 0.5)}, {"terrains", {{"rigid", metricSet(0.5, 0.1)}, {"soft", metricSet(2.0, 0.9)}}}};
   json b{{"overall", metricSet(3.0, 0.7)}, {"terrains", {{"soft", metricSet(3.0, 0.7)}}}};
+  b["terrains"]["soft"]["samples"] = 7;  // soft covers part of the smoother's span: "all" stays
   const ComparisonTable t = buildComparison({{"filter", "out1", a}, {"smoother", "out1", b}});
   ASSERT_EQ(t.columns.size(), 5u);
   EXPECT_EQ(t.columns[0].estimator, "filter");
