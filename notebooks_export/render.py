@@ -407,17 +407,17 @@ def zoom_window(t0, t1):
 
 def fig_posvel(run):
     fig, axes = plt.subplots(3, 3, figsize=(13, 8), squeeze=False)
-    series = []  # (label, color, t, p, v)
+    series = []  # (label, color, t, p, v), drawn in this order: the truth ends on top
+    lo = legodom_series(run)
+    if lo is not None:
+        series.append(("leg odometry", COLORS["legodom"], lo[0], lo[1], lo[2]))
+    for i, e in enumerate(run.estimators):
+        t, p, v = e.aligned()
+        series.append((e.name, EST_COLORS[i % len(EST_COLORS)], t, p, v))
     if run.gt is not None:
         g = run.gt
         series.append(("truth", COLORS["truth"], g["t"], np.stack([g["px"], g["py"], g["pz"]], 1),
                        np.stack([g["vx"], g["vy"], g["vz"]], 1)))
-    for i, e in enumerate(run.estimators):
-        t, p, v = e.aligned()
-        series.append((e.name, EST_COLORS[i % len(EST_COLORS)], t, p, v))
-    lo = legodom_series(run)
-    if lo is not None:
-        series.append(("leg odometry", COLORS["legodom"], lo[0], lo[1], lo[2]))
     t0 = max(s[2][0] for s in series)
     t1 = min(s[2][-1] for s in series)
     za, zb = zoom_window(t0, t1)
