@@ -127,11 +127,20 @@ json readExistingRunJson(const fs::path& out, const std::string& dataset_abs) {
   return j;
 }
 
+// A metric as text: a number, or the numbers of an array joined by '/', or '-' when absent/null.
 std::string fmtOrDash(const json& j, const char* key, double scale, const char* fmt) {
-  if (!j.is_object() || !j.contains(key) || !j[key].is_number()) return "-";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, fmt, j[key].get<double>() * scale);
-  return buf;
+  if (!j.is_object() || !j.contains(key)) return "-";
+  const json& v = j[key];
+  std::string out;
+  const auto one = [&](const json& x) {
+    if (!x.is_number()) return std::string("-");
+    char buf[64];
+    std::snprintf(buf, sizeof buf, fmt, x.get<double>() * scale);
+    return std::string(buf);
+  };
+  if (!v.is_array()) return one(v);
+  for (const auto& x : v) out += (out.empty() ? "" : "/") + one(x);
+  return out.empty() ? "-" : out;
 }
 
 struct Result {

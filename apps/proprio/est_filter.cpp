@@ -117,6 +117,7 @@ EstimatorOutput runFilter(const data::Dataset& ds, const YAML::Node& section, co
                {"time_gaps", s.time_gaps},
                {"nlo_gravity_rejected", s.nlo_gravity_rejected},
                {"xkf_rejected", s.xkf_rejected},
+               {"xkf_resets", s.xkf_resets},
                {"legodom_updates", s.legodom_updates},
                {"legodom_missing", s.legodom_missing},
                {"legodom_rejected", s.legodom_rejected},

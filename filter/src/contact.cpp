@@ -27,7 +27,7 @@ double contactThreshold(const ContactOptions& options, const RobotModel& model, 
 }
 
 ContactDetector::ContactDetector(const RobotModel& model, const ContactOptions& options, double g)
-    : model_(&model), options_(options) {
+    : model_(&model), options_(options), own_kin_(model) {
   options_.validate();
   epsilon_ = contactThreshold(options_, model, g);
   require(epsilon_ > 0.0, "the contact threshold must be > 0 N");
@@ -49,7 +49,11 @@ int ContactDetector::numStance() const {
 }
 
 void ContactDetector::update(double t, const LegVectorRef& q, const LegVectorRef& qd, const LegVectorRef& tau,
-                             const Vec3& omega_b, const Vec3& g_b) {
+                             const Vec3& omega_b, const Vec3& g_b, const LegKinematicsCache* kin) {
+  if (kin == nullptr) {
+    own_kin_.update(q);
+    kin = &own_kin_;
+  }
   const double on = epsilon_ + 0.5 * options_.hysteresis_n;
   const double off = epsilon_ - 0.5 * options_.hysteresis_n;
   for (int i = 0; i < model_->numLegs(); ++i) {
@@ -57,12 +61,10 @@ void ContactDetector::update(double t, const LegVectorRef& q, const LegVectorRef
     const auto k = static_cast<std::size_t>(i);
     const auto q_leg = q.segment(leg.first_joint, leg.dof);
     const auto qd_leg = qd.segment(leg.first_joint, leg.dof);
-    LegJacobian J;
-    legForwardKinematics(leg, q_leg, ws_, &J);
     LegVector h(leg.dof);
     legBiasTorques(leg, q_leg, qd_leg, omega_b, g_b, ws_, h);
     LegContact& c = legs_[k];
-    c.F_b_foot = grfFromTorques(J, tau.segment(leg.first_joint, leg.dof), h);
+    c.F_b_foot = grfFromTorques(kin->jacobian(i), tau.segment(leg.first_joint, leg.dof), h);
     c.force_norm = c.F_b_foot.norm();
     // Eq. (4), with optional hysteresis (on/off thresholds) and dwell time.
     bool want = c.alpha ? (c.force_norm > off) : (c.force_norm > on);

@@ -6,7 +6,7 @@ Vec3 legBaseVelocity(const Leg& leg, const LegVectorRef& q_leg, const LegVectorR
                      LegWorkspace& ws, LegVelocityJacobians* jacobians, Vec3* p_b_foot_out) {
   LegJacobian J;
   const Vec3 p_b_foot = legForwardKinematics(leg, q_leg, ws, &J);
-  const Vec3 v_b = -(J * qd_leg + omega_b.cross(p_b_foot));
+  const Vec3 v_b = legBaseVelocity(J, p_b_foot, qd_leg, omega_b);
   if (p_b_foot_out != nullptr) *p_b_foot_out = p_b_foot;
   if (jacobians != nullptr) {
     const int n = leg.dof;
@@ -29,19 +29,24 @@ Vec3 legBaseVelocity(const Leg& leg, const LegVectorRef& q_leg, const LegVectorR
   return v_b;
 }
 
-LegOdometry::LegOdometry(const RobotModel& model) : model_(&model) {
+LegOdometry::LegOdometry(const RobotModel& model) : model_(&model), own_kin_(model) {
   v_leg_.assign(static_cast<std::size_t>(model.numLegs()), Vec3::Zero());
   p_foot_.assign(static_cast<std::size_t>(model.numLegs()), Vec3::Zero());
 }
 
-bool LegOdometry::update(const LegVectorRef& q, const LegVectorRef& qd, const Vec3& omega_b, const bool* stance) {
+bool LegOdometry::update(const LegVectorRef& q, const LegVectorRef& qd, const Vec3& omega_b, const bool* stance,
+                         const LegKinematicsCache* kin) {
+  if (kin == nullptr) {
+    own_kin_.update(q);
+    kin = &own_kin_;
+  }
   Vec3 sum = Vec3::Zero();
   int n = 0;
   for (int i = 0; i < model_->numLegs(); ++i) {
     const Leg& leg = model_->leg(i);
     const auto k = static_cast<std::size_t>(i);
-    v_leg_[k] = legBaseVelocity(leg, q.segment(leg.first_joint, leg.dof), qd.segment(leg.first_joint, leg.dof),
-                                omega_b, ws_, nullptr, &p_foot_[k]);
+    p_foot_[k] = kin->footPosition(i);
+    v_leg_[k] = legBaseVelocity(kin->jacobian(i), p_foot_[k], qd.segment(leg.first_joint, leg.dof), omega_b);
     if (stance[k]) {
       sum += v_leg_[k];
       ++n;

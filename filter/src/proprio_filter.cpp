@@ -42,6 +42,7 @@ ProprioFilter::ProprioFilter(std::shared_ptr<const RobotModel> model, const ImuE
       options_(options),
       up_w_(-options.gravity_w.normalized()),
       g_(options.gravity_w.norm()),
+      kin_(*model_),
       contact_(*model_, options.contact, options.gravity_w.norm()),
       legodom_(*model_),
       nlo_(options.nlo, -options.gravity_w),
@@ -59,7 +60,7 @@ void ProprioFilter::setInitialState(const Mat3& R_w_b, const Vec3& p_w_b, const 
 }
 
 Vec3 ProprioFilter::varAttitude() const {
-  return options_.xkf.enabled ? Vec3(xkf_.covariance().diagonal().head<3>()) : Vec3::Zero();
+  return options_.xkf.enabled ? Vec3(xkf_.attitudeCovariance().diagonal()) : Vec3::Zero();
 }
 
 Vec3 ProprioFilter::varGyroBias() const {
@@ -90,9 +91,10 @@ void ProprioFilter::initialize(const FilterInput& in, const Vec3& omega_m_b) {
 
 void ProprioFilter::legStage(const FilterInput& in, double t) {
   const Vec3 g_b = R_w_b_.transpose() * options_.gravity_w;
-  contact_.update(t, in.q, in.qd, in.tau, omega_b_, g_b);
+  kin_.update(in.q);
+  contact_.update(t, in.q, in.qd, in.tau, omega_b_, g_b, &kin_);
   for (int i = 0; i < model_->numLegs(); ++i) stance_[static_cast<std::size_t>(i)] = contact_.leg(i).alpha;
-  legodom_.update(in.q, in.qd, omega_b_, stance_.get());
+  legodom_.update(in.q, in.qd, omega_b_, stance_.get(), &kin_);
 }
 
 bool ProprioFilter::update(const FilterInput& in) {
@@ -137,6 +139,7 @@ bool ProprioFilter::update(const FilterInput& in) {
   if (!nlo_.update(omega_m_b, y_gravity_b, dt, y2_b, y2_w)) ++stats_.nlo_gravity_rejected;
   if (options_.xkf.enabled) {
     if (!xkf_.update(omega_m_b, y_gravity_b, dt, nlo_.rotation(), nlo_.bias())) ++stats_.xkf_rejected;
+    stats_.xkf_resets = xkf_.resets();
     R_w_b_ = xkf_.rotation();
     bias_b_ = xkf_.bias();
   } else {

@@ -1,5 +1,6 @@
 #include "proprio/filter/xkf.hpp"
 
+#include <Eigen/Cholesky>
 #include <cmath>
 #include <string>
 
@@ -21,6 +22,8 @@ void XkfOptions::validate() const {
   require(std::isfinite(specific_force_gate) && specific_force_gate >= 0.0, "specific_force_gate must be >= 0");
   require(std::isfinite(initial_attitude_sigma) && initial_attitude_sigma > 0.0, "initial_attitude_sigma must be > 0");
   require(std::isfinite(initial_bias_sigma) && initial_bias_sigma > 0.0, "initial_bias_sigma must be > 0");
+  require(std::isfinite(reset_tilt_residual) && reset_tilt_residual > 0.0, "reset_tilt_residual must be > 0 [rad]");
+  require(std::isfinite(reset_time_constant_s) && reset_time_constant_s > 0.0, "reset_time_constant_s must be > 0 [s]");
 }
 
 AttitudeXkf::AttitudeXkf(const XkfOptions& options, const Vec3& up_w, double g) : o_(options), g_(g) {
@@ -32,22 +35,51 @@ AttitudeXkf::AttitudeXkf(const XkfOptions& options, const Vec3& up_w, double g) 
 }
 
 void AttitudeXkf::reset(const Mat3& R_w_b, const Vec3& bias_b) {
+  resetState(R_w_b, bias_b);
+  residual_init_ = false;
+  converged_ = false;
+}
+
+void AttitudeXkf::resetState(const Mat3& R_w_b, const Vec3& bias_b) {
   R_ = R_w_b;
   b_ = bias_b;
   P_.setZero();
   P_.topLeftCorner<3, 3>() = Mat3::Identity() * (o_.initial_attitude_sigma * o_.initial_attitude_sigma);
+  yaw_var_ = o_.initial_attitude_sigma * o_.initial_attitude_sigma;
+  removeTwist(R_w_b.transpose() * up_w_);
   P_.bottomRightCorner<3, 3>() = Mat3::Identity() * (o_.initial_bias_sigma * o_.initial_bias_sigma);
+}
+
+void AttitudeXkf::removeTwist(const Vec3& h_unit) {
+  const Mat3 Pi = Mat3::Identity() - h_unit * h_unit.transpose();
+  P_.topLeftCorner<3, 3>() = Pi * P_.topLeftCorner<3, 3>() * Pi;
+  P_.topRightCorner<3, 3>() = Pi * P_.topRightCorner<3, 3>();
+  P_.bottomLeftCorner<3, 3>() = P_.topRightCorner<3, 3>().transpose();
+  h_ = h_unit;
+}
+
+Mat3 AttitudeXkf::attitudeCovariance() const {
+  return P_.topLeftCorner<3, 3>() + yaw_var_ * h_ * h_.transpose();
 }
 
 bool AttitudeXkf::update(const Vec3& omega_m_b, const Vec3& f_b, double dt, const Mat3& R_nlo, const Vec3& b_nlo) {
   // Propagation: the nonlinear model for the estimate, the Jacobians at the NLO's estimate.
   R_ = R_ * expSO3((omega_m_b - b_) * dt);
   const Vec3 w_dt = (omega_m_b - b_nlo) * dt;
-  Mat6 Phi = Mat6::Identity();
-  Phi.topLeftCorner<3, 3>() = expSO3(-w_dt);
-  Phi.topRightCorner<3, 3>() = -rightJacobianSO3(w_dt) * dt;
-  P_ = Phi * P_ * Phi.transpose();
-  P_.topLeftCorner<3, 3>().diagonal().array() += o_.gyro_noise_density * o_.gyro_noise_density * dt;
+  // P <- Phi P Phi^T + Q_d with Phi = [A B; 0 I], written blockwise.
+  const Mat3 A = expSO3(-w_dt);
+  const Mat3 B = -rightJacobianSO3(w_dt) * dt;
+  const Mat3 Paa = P_.topLeftCorner<3, 3>();
+  const Mat3 Pab = P_.topRightCorner<3, 3>();
+  const Mat3 Pbb = P_.bottomRightCorner<3, 3>();
+  const Mat3 APab_B = A * Pab * B.transpose();
+  Mat3 Paa_new = A * Paa * A.transpose() + APab_B + APab_B.transpose() + B * Pbb * B.transpose();
+  Paa_new.diagonal().array() += o_.gyro_noise_density * o_.gyro_noise_density * dt;
+  yaw_var_ += o_.gyro_noise_density * o_.gyro_noise_density * dt;
+  const Mat3 Pab_new = A * Pab + B * Pbb;
+  P_.topLeftCorner<3, 3>() = Paa_new;
+  P_.topRightCorner<3, 3>() = Pab_new;
+  P_.bottomLeftCorner<3, 3>() = Pab_new.transpose();
   P_.bottomRightCorner<3, 3>().diagonal().array() += o_.gyro_bias_rw_density * o_.gyro_bias_rw_density * dt;
 
   const double nf = f_b.norm();
@@ -59,19 +91,39 @@ bool AttitudeXkf::update(const Vec3& omega_m_b, const Vec3& f_b, double dt, cons
   // Update about the NLO's estimate.
   const Vec3 z = f_b / nf;
   const Vec3 h = R_nlo.transpose() * up_w_;
+  // Start-up / recovery: restart from the NLO while its residual says it has not converged.
+  const double residual = std::atan2(z.cross(h).norm(), z.dot(h));
+  if (!residual_init_) {
+    residual_lp_ = residual;
+    residual_init_ = true;
+  }
+  residual_lp_ += (1.0 - std::exp(-dt / o_.reset_time_constant_s)) * (residual - residual_lp_);
+  if (residual_lp_ > o_.reset_tilt_residual) {
+    if (converged_) ++resets_;
+    converged_ = false;
+    resetState(R_nlo, b_nlo);
+    return true;
+  }
+  converged_ = true;
   Vec6 delta;
   delta.head<3>() = logSO3(R_nlo.transpose() * R_);
   delta.tail<3>() = b_ - b_nlo;
-  Eigen::Matrix<double, 3, 6> H = Eigen::Matrix<double, 3, 6>::Zero();
-  H.leftCols<3>() = skew(h);
+  // H = [S(h) 0]: H P = S(h) [Paa Pab], P H^T = (H P)^T.
+  const Mat3 Sh = skew(h);
+  const Eigen::Matrix<double, 3, 6> HP = Sh * P_.topRows<3>();
   const double s_z = o_.specific_force_noise_density / (g_ * std::sqrt(dt));
-  const Vec3 nu = z - h - H * delta;
-  const Eigen::Matrix<double, 6, 3> PHt = P_ * H.transpose();
-  const Mat3 S = H * PHt + Mat3::Identity() * (s_z * s_z);
-  const Eigen::Matrix<double, 6, 3> K = PHt * S.llt().solve(Mat3::Identity());
+  const Vec3 nu = z - h - Sh * delta.head<3>();
+  Mat3 S = HP.leftCols<3>() * Sh.transpose();
+  S.diagonal().array() += s_z * s_z;
+  const Eigen::LLT<Mat3> llt(S);
+  const Eigen::Matrix<double, 6, 3> K = llt.solve(HP).transpose();
   delta += K * nu;
-  const Mat6 IKH = Mat6::Identity() - K * H;
-  P_ = IKH * P_ * IKH.transpose() + K * (s_z * s_z) * K.transpose();
+  // The twist about "up" (yaw) is unobservable for both observers: the XKF keeps the NLO's, so
+  // that delta stays small and the linearisation about the NLO stays valid (a large unobservable
+  // offset would otherwise make the bias-to-attitude coupling, Jr^-1(dtheta), far from the model's).
+  delta.head<3>() -= h * h.dot(delta.head<3>());
+  removeTwist(h);
+  P_ -= K * HP;
   P_ = 0.5 * (P_ + P_.transpose());
   R_ = R_nlo * expSO3(delta.head<3>());
   b_ = b_nlo + delta.tail<3>();

@@ -4,5 +4,7 @@ proprio_test(NAME test_filter
     test_contact.cpp
     test_leg_odometry.cpp
     test_attitude_observer.cpp
+    test_xkf.cpp
+    test_ltv_kf.cpp
   DEPS proprio::filter
   TIMEOUT 120)

@@ -13,6 +13,7 @@
 
 #include "proprio/core/leg_kinematics.hpp"
 #include "proprio/core/robot_model.hpp"
+#include "proprio/filter/leg_kinematics_cache.hpp"
 
 namespace proprio::filter {
 
@@ -50,9 +51,10 @@ class ContactDetector {
   double epsilon() const { return epsilon_; }
 
   /// One sample: q, qd, tau in the model's joint order; omega_b the (bias-corrected) base angular
-  /// velocity [rad/s]; g_b gravity in the base frame [m/s^2]; t [s] for the dwell time.
+  /// velocity [rad/s]; g_b gravity in the base frame [m/s^2]; t [s] for the dwell time. `kin`
+  /// (optional) holds the foot Jacobians at this q, computed here when null.
   void update(double t, const LegVectorRef& q, const LegVectorRef& qd, const LegVectorRef& tau,
-              const Vec3& omega_b, const Vec3& g_b);
+              const Vec3& omega_b, const Vec3& g_b, const LegKinematicsCache* kin = nullptr);
 
   const std::vector<LegContact>& legs() const { return legs_; }
   const LegContact& leg(int i) const { return legs_[static_cast<std::size_t>(i)]; }
@@ -67,6 +69,7 @@ class ContactDetector {
   std::vector<double> t_switch_;  ///< time of each leg's last state change [s]
   bool started_ = false;
   LegWorkspace ws_;
+  LegKinematicsCache own_kin_;
 };
 
 /// Resolved contact threshold [N]: epsilon_n if > 0, else epsilon_fraction m g / n_legs.

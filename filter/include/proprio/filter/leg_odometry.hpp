@@ -18,6 +18,7 @@
 
 #include "proprio/core/leg_kinematics.hpp"
 #include "proprio/core/robot_model.hpp"
+#include "proprio/filter/leg_kinematics_cache.hpp"
 
 namespace proprio::filter {
 
@@ -40,6 +41,12 @@ struct LegVelocityJacobians {
 Vec3 legBaseVelocity(const Leg& leg, const LegVectorRef& q_leg, const LegVectorRef& qd_leg, const Vec3& omega_b,
                      LegWorkspace& ws, LegVelocityJacobians* jacobians = nullptr, Vec3* p_b_foot_out = nullptr);
 
+/// The same from a precomputed foot Jacobian and position: -(J_b_foot qd_leg + omega_b x p_b_foot).
+inline Vec3 legBaseVelocity(const LegJacobian& J_b_foot, const Vec3& p_b_foot, const LegVectorRef& qd_leg,
+                            const Vec3& omega_b) {
+  return -(J_b_foot * qd_leg + omega_b.cross(p_b_foot));
+}
+
 /// Eq. (8) over all legs of a model.
 class LegOdometry {
  public:
@@ -47,7 +54,9 @@ class LegOdometry {
 
   /// Computes every leg's v_b^l (also of swing legs, for logging) and the stance average.
   /// `stance` holds one flag per leg (model order, numLegs() entries). Returns true when n_s > 0.
-  bool update(const LegVectorRef& q, const LegVectorRef& qd, const Vec3& omega_b, const bool* stance);
+  /// `kin` (optional) holds the foot kinematics at this q, computed here when null.
+  bool update(const LegVectorRef& q, const LegVectorRef& qd, const Vec3& omega_b, const bool* stance,
+              const LegKinematicsCache* kin = nullptr);
 
   /// Average base velocity over the stance legs [m/s], base frame; zero when n_s = 0.
   const Vec3& velocity() const { return v_b_; }
@@ -63,7 +72,7 @@ class LegOdometry {
   std::vector<Vec3> p_foot_;
   Vec3 v_b_ = Vec3::Zero();
   int n_stance_ = 0;
-  LegWorkspace ws_;
+  LegKinematicsCache own_kin_;
 };
 
 }  // namespace proprio::filter

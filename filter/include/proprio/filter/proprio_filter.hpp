@@ -88,6 +88,7 @@ struct FilterStats {
   long long time_gaps = 0;          ///< steps longer than max_dt
   long long nlo_gravity_rejected = 0;  ///< |f_b| below the NLO's min_specific_force
   long long xkf_rejected = 0;       ///< XKF gravity updates gated out
+  long long xkf_resets = 0;         ///< XKF restarts from the NLO after it had converged
   long long legodom_missing = 0;    ///< samples with n_s = 0 (no leg-odometry measurement)
   long long legodom_rejected = 0;   ///< leg-odometry updates gated out by the KF
   long long legodom_updates = 0;
@@ -142,6 +143,7 @@ class ProprioFilter {
   FilterOptions options_;
   Vec3 up_w_;
   double g_;
+  LegKinematicsCache kin_;
   ContactDetector contact_;
   LegOdometry legodom_;
   AttitudeObserver nlo_;

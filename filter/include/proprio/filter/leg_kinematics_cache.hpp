@@ -1,0 +1,38 @@
+// Foot positions p_b_foot(q) [m] and foot Jacobians J_b_foot(q) (3 x dof, base frame) of every leg
+// at one sample, computed once with core's legForwardKinematics and shared by the GRF (eq. 3) and
+// the leg odometry (eq. 8), which both need them. No heap allocation in update().
+#pragma once
+
+#include <vector>
+
+#include "proprio/core/leg_kinematics.hpp"
+#include "proprio/core/robot_model.hpp"
+
+namespace proprio::filter {
+
+class LegKinematicsCache {
+ public:
+  explicit LegKinematicsCache(const RobotModel& model)
+      : model_(&model),
+        p_(static_cast<std::size_t>(model.numLegs()), Vec3::Zero()),
+        J_(static_cast<std::size_t>(model.numLegs())) {}
+
+  /// q in the model's joint order.
+  void update(const LegVectorRef& q) {
+    for (int i = 0; i < model_->numLegs(); ++i) {
+      const Leg& leg = model_->leg(i);
+      const auto k = static_cast<std::size_t>(i);
+      p_[k] = legForwardKinematics(leg, q.segment(leg.first_joint, leg.dof), ws_, &J_[k]);
+    }
+  }
+  const Vec3& footPosition(int leg) const { return p_[static_cast<std::size_t>(leg)]; }
+  const LegJacobian& jacobian(int leg) const { return J_[static_cast<std::size_t>(leg)]; }
+
+ private:
+  const RobotModel* model_;
+  std::vector<Vec3> p_;
+  std::vector<LegJacobian> J_;
+  LegWorkspace ws_;
+};
+
+}  // namespace proprio::filter

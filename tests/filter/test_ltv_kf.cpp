@@ -1,0 +1,120 @@
+// LTV KF (eq. 9): exact discretisation and consistency (NEES) on a linear-Gaussian system whose
+// noise matches the filter's model.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "proprio/core/error.hpp"
+#include "proprio/filter/ltv_kf.hpp"
+
+namespace proprio::filter {
+namespace {
+
+using Vec6 = LtvKalmanFilter::Vec6;
+using Mat6 = LtvKalmanFilter::Mat6;
+
+// Chi-square quantile (Wilson-Hilferty), accurate to < 0.1 % for dof >= 30.
+double chi2Quantile(double dof, double z) {
+  const double a = 2.0 / (9.0 * dof);
+  return dof * std::pow(1.0 - a + z * std::sqrt(a), 3);
+}
+
+TEST(LtvKf, DiscretisationIsExact) {
+  // The process covariance equals the integral of F(s) G q G^T F(s)^T over the step (fine
+  // Riemann sum), and the mean follows p + v dt + u dt^2/2.
+  LtvKfOptions o;
+  o.acc_noise_density = 0.3;
+  LtvKalmanFilter kf(o);
+  kf.reset(Vec3(1, 2, 3), Vec3(0.1, -0.2, 0.3));
+  kf.setCovariance(Mat6::Zero());
+  const double dt = 0.01;
+  const Vec3 u(0.5, -1.0, 2.0);
+  kf.predict(u, dt);
+  EXPECT_LT((kf.position() - (Vec3(1, 2, 3) + Vec3(0.1, -0.2, 0.3) * dt + 0.5 * u * dt * dt)).norm(), 1e-15);
+  EXPECT_LT((kf.velocity() - (Vec3(0.1, -0.2, 0.3) + u * dt)).norm(), 1e-15);
+  Mat6 Q = Mat6::Zero();
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    const double s = (i + 0.5) * dt / n;  // time remaining until the end of the step
+    Eigen::Matrix<double, 6, 3> FG;
+    FG << Mat3::Identity() * s, Mat3::Identity();
+    Q += FG * FG.transpose() * (0.09 * dt / n);
+  }
+  EXPECT_LT((kf.covariance() - Q).norm(), 1e-8 * Q.norm());
+}
+
+TEST(LtvKf, NeesIsInsideThe95PercentBounds) {
+  // 60 Monte-Carlo runs of 2000 steps at 1 kHz with the filter's own noise model.
+  LtvKfOptions o;
+  const int runs = 60, steps = 2000;
+  const double dt = 1e-3;
+  std::mt19937 rng(2024);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::vector<double> nees(steps, 0.0);
+  const double q = o.acc_noise_density * o.acc_noise_density;
+  Mat6 Qd;
+  Qd << Mat3::Identity() * q * dt * dt * dt / 3, Mat3::Identity() * q * dt * dt / 2, Mat3::Identity() * q * dt * dt / 2,
+      Mat3::Identity() * q * dt;
+  const Eigen::LLT<Mat6> Lq(Qd);
+  double nis_sum = 0.0;
+  long nis_n = 0;
+  for (int r = 0; r < runs; ++r) {
+    LtvKalmanFilter kf(o);
+    const Mat3 Rz = kf.legOdometryCovariance(dt);
+    Vec6 x;
+    for (int i = 0; i < 3; ++i) {
+      x[i] = o.initial_position_sigma * n(rng);
+      x[3 + i] = o.initial_velocity_sigma * n(rng);
+    }
+    kf.reset(Vec3::Zero(), Vec3::Zero());
+    for (int k = 0; k < steps; ++k) {
+      const Vec3 u(std::sin(0.01 * k), 0.5, -std::cos(0.003 * k));
+      Vec6 w;
+      for (int i = 0; i < 6; ++i) w[i] = n(rng);
+      x.head<3>() += dt * x.tail<3>() + 0.5 * dt * dt * u;
+      x.tail<3>() += dt * u;
+      x += Lq.matrixL() * w;
+      kf.predict(u, dt);
+      if (k % 3 != 2) {  // leave some steps without a measurement (n_s = 0)
+        const Vec3 z = x.tail<3>() + Vec3(n(rng), n(rng), n(rng)) * std::sqrt(Rz(0, 0));
+        ASSERT_TRUE(kf.updateVelocity(z, Rz));
+        nis_sum += kf.lastNis();
+        ++nis_n;
+      }
+      const Vec6 e = x - kf.state();
+      nees[static_cast<std::size_t>(k)] += e.dot(kf.covariance().ldlt().solve(e));
+    }
+  }
+  const double lo = chi2Quantile(6.0 * runs, -1.959964) / runs;
+  const double hi = chi2Quantile(6.0 * runs, 1.959964) / runs;
+  int outside = 0;
+  double mean = 0.0;
+  for (double v : nees) {
+    const double avg = v / runs;
+    mean += avg / steps;
+    if (avg < lo || avg > hi) ++outside;
+  }
+  EXPECT_GT(mean, lo);
+  EXPECT_LT(mean, hi);
+  EXPECT_NEAR(mean, 6.0, 0.3);
+  // ~5 % of the steps fall outside a 95 % band by chance; allow up to 10 %.
+  EXPECT_LT(outside, steps / 10) << "bounds [" << lo << ", " << hi << "]";
+  EXPECT_NEAR(nis_sum / static_cast<double>(nis_n), 3.0, 0.1);
+}
+
+TEST(LtvKf, GateRejectsOutliers) {
+  LtvKfOptions o;
+  o.legodom_gate_chi2 = 16.0;
+  LtvKalmanFilter kf(o);
+  kf.predict(Vec3::Zero(), 1e-3);
+  const Mat3 R = kf.legOdometryCovariance(1e-3);
+  EXPECT_FALSE(kf.updateVelocity(Vec3(10.0, 0, 0), R));
+  EXPECT_EQ(kf.rejected(), 1);
+  EXPECT_TRUE(kf.velocity().isZero());
+  EXPECT_TRUE(kf.updateVelocity(Vec3(0.05, 0, 0), R));
+  o.acc_noise_density = 0.0;
+  EXPECT_THROW(LtvKalmanFilter{o}, InputError);
+}
+
+}  // namespace
+}  // namespace proprio::filter
