@@ -1,0 +1,149 @@
+// Runs the real `proprio` binary the way a user does and checks what the brief promises of every
+// command: exit code 0 / 2, `file:line:column` in the message, and no partial output on failure.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+Result runCli(const std::string& args) {
+  const std::string cmd = std::string(PROPRIO_CLI) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (pipe == nullptr) return r;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, pipe) != nullptr) r.output += buf;
+  const int status = ::pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("proprio_cli_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  /// A small simulated dataset (rigid, 4 s), written by the CLI itself.
+  fs::path simulated(const std::string& name) {
+    const fs::path out = dir_ / name;
+    const Result r = runCli("simulate --terrain rigid --duration 4 --seed 3 --out " + out.string());
+    EXPECT_EQ(r.code, 0) << r.output;
+    return out;
+  }
+
+  static std::size_t entries(const fs::path& p) {
+    std::size_t n = 0;
+    for ([[maybe_unused]] const auto& e : fs::directory_iterator(p)) ++n;
+    return n;
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(CliTest, RobotInfoPrintsTheHyqTable) {
+  const Result r = runCli("robot-info --robot hyq");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("4 legs, 12 actuated joints"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("lf_foot"), std::string::npos);
+}
+
+TEST_F(CliTest, UnknownRobotIsBadInput) {
+  const Result r = runCli("robot-info --robot nosuchrobot");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("unknown robot"), std::string::npos) << r.output;
+}
+
+TEST_F(CliTest, ValidateGoodAndCorruptedDataset) {
+  const fs::path ds = simulated("ds");
+  Result r = runCli("validate " + ds.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+
+  // Corrupt one number in imu.csv, line 3, first field of the gyro.
+  const fs::path imu = ds / "imu.csv";
+  std::ifstream in(imu);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  std::size_t pos = 0;
+  for (int line = 1; line < 3; ++line) pos = text.find('\n', pos) + 1;
+  const std::size_t comma = text.find(',', pos);
+  text.replace(comma + 1, text.find(',', comma + 1) - comma - 1, "abc");
+  {
+    std::ofstream o(imu, std::ios::trunc);
+    o << text;
+  }
+  const std::size_t column = comma + 2 - pos;
+  r = runCli("validate " + ds.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  const std::string where = "imu.csv:3:" + std::to_string(column);
+  EXPECT_NE(r.output.find(where), std::string::npos) << "expected '" << where << "' in:\n" << r.output;
+}
+
+TEST_F(CliTest, RunOnBadDatasetWritesNothing) {
+  const fs::path ds = simulated("ds");
+  {
+    std::ofstream o(ds / "joints.csv", std::ios::app);
+    o << "1e9,1,2\n";  // truncated last line
+  }
+  const fs::path out = dir_ / "run";
+  const Result r = runCli("run --dataset " + ds.string() + " --estimator filter --out " + out.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("joints.csv:"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out)) << "a failed run left " << out;
+  EXPECT_EQ(entries(dir_), 1u) << "a failed run left temporary files beside its output";
+}
+
+TEST_F(CliTest, RunWithBadConfigIsBadInputWithPosition) {
+  const fs::path ds = simulated("ds");
+  const fs::path cfg = dir_ / "bad.yaml";
+  {
+    std::ofstream o(cfg);
+    o << "filter:\n  no_such_option: 3\n";
+  }
+  const fs::path out = dir_ / "run";
+  const Result r =
+      runCli("run --dataset " + ds.string() + " --estimator filter --config " + cfg.string() + " --out " + out.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("bad.yaml:2:"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CliTest, SimulateRejectsBadArgumentsWithoutOutput) {
+  const fs::path out = dir_ / "sim";
+  Result r = runCli("simulate --terrain lava --duration 2 --out " + out.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  r = runCli("simulate --terrain rigid --duration -1 --out " + out.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(entries(dir_), 0u);
+}
+
+TEST_F(CliTest, RunFilterWritesEveryFileAndMetrics) {
+  const fs::path ds = simulated("ds");
+  const fs::path out = dir_ / "run";
+  const Result r = runCli("run --dataset " + ds.string() + " --estimator filter --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* f : {"trajectory.csv", "trajectory.tum", "legodom.csv", "contacts.csv", "metrics.json"})
+    EXPECT_TRUE(fs::exists(out / "filter" / f)) << f;
+  EXPECT_TRUE(fs::exists(out / "run.json"));
+}
+
+}  // namespace
