@@ -6,5 +6,12 @@ proprio_test(NAME test_filter
     test_attitude_observer.cpp
     test_xkf.cpp
     test_ltv_kf.cpp
+    test_proprio_filter.cpp
   DEPS proprio::filter
   TIMEOUT 120)
+
+# Its own binary: it replaces the global operator new to count allocations.
+proprio_test(NAME test_filter_alloc
+  SOURCES test_filter_alloc.cpp
+  DEPS proprio::filter
+  TIMEOUT 60)

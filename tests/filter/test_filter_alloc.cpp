@@ -1,0 +1,74 @@
+// ProprioFilter::update allocates nothing on the heap: a counting global operator new (this test
+// binary only) around 2000 updates on a standing robot with all four legs loaded.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "kinematic_motion.hpp"
+#include "proprio/filter/proprio_filter.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}
+
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace proprio::filter {
+namespace {
+
+TEST(ProprioFilterAlloc, UpdateDoesNotAllocate) {
+  auto model = std::make_shared<const RobotModel>(loadShippedRobot("hyq"));
+  ImuExtrinsics mount;
+  mount.R_b_imu = rotationFromRollPitchYaw(M_PI, 0.0, M_PI / 4);
+  mount.p_b_imu = Vec3(0.316, 0.0, 0.089);
+  FilterOptions o;
+  o.nlo.remove_legodom_acceleration = true;  // exercise every branch
+  ProprioFilter f(model, mount, o);
+  const Eigen::VectorXd q = test::nominalStance(*model);
+  Eigen::VectorXd qd = Eigen::VectorXd::Zero(model->numJoints());
+  Eigen::VectorXd tau(model->numJoints());
+  LegWorkspace ws;
+  const double load = model->totalMass() * kStandardGravity / 4.0;
+  for (const auto& leg : model->legs()) {
+    LegVector t(leg.dof);
+    const LegVector zero = LegVector::Zero(leg.dof);
+    BaseMotion base;
+    base.f_b = Vec3(0, 0, kStandardGravity);
+    const Vec3 F(0, 0, load);
+    legInverseDynamics(leg, q.segment(leg.first_joint, leg.dof), zero, zero, base, ws, t, &F);
+    tau.segment(leg.first_joint, leg.dof) = t;
+  }
+  FilterInput in;
+  in.gyro = Vec3(1e-3, -2e-3, 5e-4);
+  in.acc = mount.R_b_imu.transpose() * Vec3(0.01, 0.0, kStandardGravity);
+  new (&in.q) Eigen::Map<const Eigen::VectorXd>(q.data(), q.size());
+  new (&in.qd) Eigen::Map<const Eigen::VectorXd>(qd.data(), qd.size());
+  new (&in.tau) Eigen::Map<const Eigen::VectorXd>(tau.data(), tau.size());
+  for (int k = 0; k < 10; ++k) {
+    in.t = 1e-3 * k;
+    ASSERT_TRUE(f.update(in));
+  }
+  const long before = g_allocations.load();
+  for (int k = 10; k < 2010; ++k) {
+    in.t = 1e-3 * k;
+    qd[k % 12] = 0.01 * (k % 7);  // changing joint rates
+    ASSERT_TRUE(f.update(in));
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(f.legOdometry().numStance(), 4);
+  EXPECT_EQ(f.stats().samples, 2010);
+}
+
+}  // namespace
+}  // namespace proprio::filter
