@@ -6,6 +6,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -156,7 +157,8 @@ struct FootGround {
   Vec2 floor_anchor = Vec2::Zero();
   bool foam_stuck = false;
   Vec2 foam_anchor = Vec2::Zero();
-  double y = 0.0;             // foam surface compression under this foot (the dent) [m]
+  double y = 0.0;             // Maxwell state u of the foam under this foot (the dent) [m]
+  double free_d = 0.0;        // last free-surface compression (Newton warm start) [m]
   Vec2 dent_xy = Vec2::Zero();
   bool foam_contact = false;
 };
@@ -267,13 +269,22 @@ class TerrainModel {
     return F;
   }
 
- /// Compression of the free surface for Maxwell state u: the d in [0, u] with f(d) + k1 (d - u) = 0.
-  double freeSurface(double u) const {
+  /// Compression of the free surface for Maxwell state u: the d in [0, u] with
+  /// f(d) + k1 (d - u) = 0 (monotone in d). Newton from `guess`, bisection as the fallback.
+  double freeSurface(double u, double guess) const {
     const double k1 = o_.foam_relaxing_stiffness_npm;
-    double lo = 0.0, hi = std::max(0.0, u);
-    for (int i = 0; i < 40; ++i) {
+    auto g = [&](double d) { return foamElastic(d) + k1 * (d - u); };
+    double d = std::clamp(guess, 0.0, u);
+    for (int i = 0; i < 4; ++i) {
+      const double e = 1e-7;
+      const double slope = (g(d + e) - g(d)) / e;
+      d = std::clamp(d - g(d) / slope, 0.0, u);
+    }
+    if (std::abs(g(d)) < 1e-9 * (1.0 + k1 * u)) return d;
+    double lo = 0.0, hi = u;
+    for (int i = 0; i < 60; ++i) {
       const double mid = 0.5 * (lo + hi);
-      (foamElastic(mid) + k1 * (mid - u) < 0.0 ? lo : hi) = mid;
+      (g(mid) < 0.0 ? lo : hi) = mid;
     }
     return 0.5 * (lo + hi);
   }
@@ -284,7 +295,8 @@ class TerrainModel {
       g.y = 0.0;
       return;
     }
-    const double ds = freeSurface(g.y);
+    const double ds = freeSurface(g.y, g.free_d);
+    g.free_d = ds;
     g.y += h * o_.foam_relaxing_stiffness_npm * (ds - g.y) / o_.foam_relaxing_damping_nspm;
   }
 
@@ -1001,10 +1013,9 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
        << o.step_frequency_hz << " Hz trot, duty " << o.duty_factor << ", " << o.duration_s << " s, seed " << o.seed;
   meta.description = desc.str();
   auto num = [](double v) {
-    std::ostringstream s;
-    s.precision(17);
-    s << v;
-    return s.str();
+    char buf[64];
+    const auto end = std::to_chars(buf, buf + sizeof buf, v).ptr;  // shortest round trip
+    return std::string(buf, end);
   };
   meta.source = {{"generator", "proprio simulate"},
                  {"terrain", std::string(toString(o.terrain))},
