@@ -25,6 +25,7 @@ struct FactorGraphSmoother::Factor {
   std::vector<double*> blocks;
   ceres::ResidualBlockId id = nullptr;
   bool is_leg = false;
+  bool is_marginal = false;  // a marginalization prior (window problem only)
 };
 
 namespace {
@@ -67,7 +68,6 @@ FactorGraphSmoother::FactorGraphSmoother(std::shared_ptr<const RobotModel> model
   v_leg_.resize(nl);
   w_leg_.resize(nl);
   stance_.resize(nl);
-  if (options_.mode == Mode::kBatch) init_filter_ = std::make_unique<filter::ProprioFilter>(model_, mount_, options_.filter);
 }
 
 FactorGraphSmoother::~FactorGraphSmoother() {
@@ -82,7 +82,6 @@ void FactorGraphSmoother::setInitialState(const Mat3& R_w_b, const Vec3& p_w_b, 
   init_state_.v_w_b = v_w_b;
   init_state_.b_g = gyro_bias_imu;
   init_state_.b_a.setZero();
-  if (init_filter_) init_filter_->setInitialState(R_w_b, p_w_b, v_w_b, gyro_bias_imu);
 }
 
 void FactorGraphSmoother::addFactor(std::unique_ptr<ceres::CostFunction> cost, std::vector<double*> blocks,
@@ -159,14 +158,7 @@ void FactorGraphSmoother::closeInterval(double t) {
   double* bi = window_.back()->block();
   auto kf = std::make_unique<Keyframe>();
   kf->t = t;
-  NavBiasState xj = propagateFromNewest();
-  if (init_filter_ && init_filter_->initialized()) {
-    // Batch: the filter's estimate as the initial guess (biases from the previous keyframe).
-    xj.R_w_b = init_filter_->rotation();
-    xj.p_w_b = init_filter_->position();
-    xj.v_w_b = init_filter_->velocity();
-    xj.b_g = init_filter_->gyroBiasImu();
-  }
+  const NavBiasState xj = propagateFromNewest();
   factors::packState(xj, kf->block());
   double* bj = kf->block();
   problem_->AddParameterBlock(bj, kStateSize, &manifold_);
@@ -178,13 +170,13 @@ void FactorGraphSmoother::closeInterval(double t) {
   if (leg_->numSamples() > 0) addFactor(std::move(leg_), {bi}, nullptr, true);
   leg_.reset();
 
-  if (options_.mode == Mode::kFixedLag) {
-    refreshPreintegrations();
-    solveWindow(options_.solver.max_iterations);
-    const double span = options_.window_s + 0.5 / options_.keyframe_rate_hz;
-    while (window_.size() > 2 && window_.back()->t - window_.front()->t > span) marginalizeOldest();
-    if (options_.solver.covariance) updateCovariance();
-  }
+  // Both modes run the causal fixed-lag smoother while streaming (batch: for the per-sample contact
+  // model and the initial guesses; its factors are kept for the final solve).
+  refreshPreintegrations();
+  solveWindow(options_.solver.max_iterations);
+  const double span = options_.window_s + 0.5 / options_.keyframe_rate_hz;
+  while (window_.size() > 2 && window_.back()->t - window_.front()->t > span) marginalizeOldest();
+  if (options_.solver.covariance) updateCovariance();
   startInterval();
 }
 
@@ -239,6 +231,7 @@ void FactorGraphSmoother::marginalizeOldest() {
   factors::MarginalizationResult m = factors::marginalize(refs, {b0}, mof);
   for (auto it = idx.rbegin(); it != idx.rend(); ++it) {
     problem_->RemoveResidualBlock(factors_[*it]->id);
+    if (options_.mode == Mode::kBatch && !factors_[*it]->is_marginal) archive_.push_back(std::move(factors_[*it]));
     factors_.erase(factors_.begin() + static_cast<std::ptrdiff_t>(*it));
   }
   problem_->RemoveParameterBlock(b0);
@@ -246,7 +239,11 @@ void FactorGraphSmoother::marginalizeOldest() {
   e.t = oldest->t;
   e.x = factors::unpackState(b0);
   retired_estimates_.push_back(e);
-  if (m.prior) addFactor(std::move(m.prior), m.kept_blocks);
+  if (options_.mode == Mode::kBatch) retired_.push_back(std::move(oldest));
+  if (m.prior) {
+    addFactor(std::move(m.prior), m.kept_blocks);
+    factors_.back()->is_marginal = true;
+  }
   ++stats_.marginalizations;
 }
 
@@ -295,14 +292,12 @@ bool FactorGraphSmoother::update(const filter::FilterInput& in) {
     domega_b_ += alpha * ((omega_m_b - omega_m_prev_) / dt - domega_b_);
     omega_m_prev_ = omega_m_b;
     pre_->integrate(in.gyro, in.acc, domega_b_, dt);
-    if (init_filter_) init_filter_->update(in);
     if (in.t >= next_keyframe_t_ - 1e-9) {
       closeInterval(in.t);
       next_keyframe_t_ += 1.0 / options_.keyframe_rate_hz;
       if (next_keyframe_t_ <= in.t) next_keyframe_t_ = in.t + 1.0 / options_.keyframe_rate_hz;
     }
   }
-  if (init_filter_ && !init_filter_->initialized()) init_filter_->update(in);
   t_ = in.t;
   ++stats_.samples;
 
@@ -411,8 +406,36 @@ void FactorGraphSmoother::fillBatchOutputs() {
 }
 
 void FactorGraphSmoother::finish() {
-  if (options_.mode != Mode::kBatch || !initialized_) return;
+  if (!initialized_) return;
+  // Close the trailing interval so that the final window holds every measurement (fixed-lag: the
+  // causal outputs already written are not changed).
   if (pre_ && pre_->numReadings() > 0) closeInterval(t_);
+  if (options_.mode == Mode::kFixedLag) return;
+
+  // Batch: every factor of the log (archived as keyframes left the window, plus the window's),
+  // without the marginalization priors, in one problem.
+  for (auto& f : factors_)
+    if (!f->is_marginal) archive_.push_back(std::move(f));
+  factors_.clear();
+  marg_prior_.reset();
+  for (auto& k : window_) retired_.push_back(std::move(k));
+  window_.clear();
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_ = std::make_unique<ceres::Problem>(po);
+  for (auto& k : retired_) problem_->AddParameterBlock(k->block(), kStateSize, &manifold_);
+  for (auto& f : archive_) f->id = problem_->AddResidualBlock(f->cost.get(), nullptr, f->blocks);
+  factors_ = std::move(archive_);
+  archive_.clear();
+  for (auto& k : retired_) window_.push_back(std::move(k));
+  retired_.clear();
+  retired_estimates_.clear();
+  // Time order of the IMU factors for the outputs.
+  std::stable_sort(factors_.begin(), factors_.end(), [](const auto& a, const auto& b) {
+    return (a->pre != nullptr) > (b->pre != nullptr);
+  });
   for (int pass = 0; pass <= options_.solver.batch_reweight_passes; ++pass) {
     if (pass > 0) reweightBatch();
     refreshPreintegrations();

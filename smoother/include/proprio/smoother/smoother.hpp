@@ -21,10 +21,12 @@
 //      holds more than window_s of keyframes;
 //   4. output: the newest keyframe's estimate propagated with the preintegrated IMU to t
 //      (fixed-lag, causal), so it has the filter's time stamps.
-// Batch mode collects the whole log (initial guesses from the filter run alongside, since pure IMU
-// dead reckoning over minutes is no starting point), then solves it in one problem with
-// SPARSE_NORMAL_CHOLESKY (SuiteSparse), re-weights the soft contacts from the solution and solves
-// again; outputs are the keyframes propagated with the IMU to every sample.
+// Batch mode streams exactly like fixed-lag (the causal window gives the per-sample contact model
+// and the initial guesses, since pure IMU dead reckoning over minutes is no starting point) but
+// keeps every factor; finish() solves the whole log in one problem with SPARSE_NORMAL_CHOLESKY
+// (SuiteSparse), re-weights the soft contacts from the solution and solves again; outputs are the
+// keyframes propagated with the IMU to every sample. A fixed-lag smoother whose window is longer
+// than the log therefore solves the same problem as batch.
 #pragma once
 
 #include <ceres/ceres.h>
@@ -66,7 +68,7 @@ struct SmootherOptions {
   /// Leg-odometry noise: the filter's s_lo = 0.003 m/s/√Hz at 1 kHz, 0.095 m/s per sample.
   factors::LegOdometryFactorOptions legodom{Vec3::Constant(0.003 * std::sqrt(1000.0)), factors::RobustLoss::kCauchy, 3.0};
   /// Contact model; force_threshold <= 0 takes the filter's threshold (contact.epsilon_*).
-  factors::ContactWeightOptions contact{true, -1.0, 15.0, true, 0.15};
+  factors::ContactWeightOptions contact{true, -1.0, 15.0, true, 0.4};
   filter::ContactOptions filter_contact;  ///< GRF detector (threshold) shared with the filter
   double min_sample_weight = 1e-3;        ///< samples with W below this are not added [-]
 
@@ -87,7 +89,7 @@ struct SmootherOptions {
     bool covariance = true;         ///< output the marginal covariance of the newest keyframe
   } solver;
 
-  filter::FilterOptions filter;  ///< the filter used to initialise batch mode
+  filter::FilterOptions filter;  ///< the filter's init (attitude, position, velocity, gyro bias) is used
 
   /// Throws InputError(kBadOption) naming the field.
   void validate() const;
@@ -127,7 +129,9 @@ class FactorGraphSmoother {
 
   /// One synchronised sample. Returns false when it was rejected.
   bool update(const filter::FilterInput& in);
-  /// Batch: solves the whole log. Fixed-lag: no-op. Call once after the last update().
+  /// Batch: solves the whole log. Fixed-lag: closes the trailing interval (a final keyframe at
+  /// the last sample) and solves once more; the outputs are unchanged. Call once after the last
+  /// update().
   void finish();
 
   /// Fixed-lag: the causal estimate at the last sample. Batch: the IMU propagation of the current
@@ -180,13 +184,13 @@ class FactorGraphSmoother {
   double force_threshold_ = 0.0;
   filter::ContactDetector contact_;
   LegWorkspace ws_;
-  std::unique_ptr<filter::ProprioFilter> init_filter_;  // batch initialisation
 
   std::unique_ptr<ceres::Problem> problem_;
   std::deque<std::unique_ptr<Keyframe>> window_;
   std::vector<std::unique_ptr<Keyframe>> retired_;  // batch keeps all in window_; fixed-lag archives values only
   std::vector<SmootherEstimate> retired_estimates_;
   std::vector<std::unique_ptr<Factor>> factors_;
+  std::vector<std::unique_ptr<Factor>> archive_;  // batch: factors of keyframes that left the window
   std::unique_ptr<factors::LinearizedPriorFactor> marg_prior_;
 
   // Current interval.

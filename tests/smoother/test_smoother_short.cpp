@@ -1,0 +1,107 @@
+// The smoothers on short simulated logs: options, causal outputs at every sample, rejected
+// samples, and a fixed-lag window longer than the log reproducing the batch solution.
+#include <gtest/gtest.h>
+
+#include "proprio/core/error.hpp"
+#include "smoother_sim_utils.hpp"
+
+namespace proprio::smoother {
+namespace {
+
+using test::runSmoother;
+
+const sim::SimResult& shortLog() {
+  static const sim::SimResult r = [] {
+    sim::SimOptions o;
+    o.terrain = sim::Terrain::kRigid;
+    o.duration_s = 3.0;
+    o.seed = 3;
+    return sim::simulate(o);
+  }();
+  return r;
+}
+
+TEST(SmootherOptions, DefaultsValidateAndBadFieldsThrow) {
+  SmootherOptions o;
+  EXPECT_NO_THROW(o.validate());
+  o.keyframe_rate_hz = 0.0;
+  EXPECT_THROW(o.validate(), InputError);
+  o = SmootherOptions{};
+  o.window_s = 0.01;  // less than one keyframe interval
+  EXPECT_THROW(o.validate(), InputError);
+  o = SmootherOptions{};
+  o.legodom.sigma_v.z() = -1.0;
+  EXPECT_THROW(o.validate(), InputError);
+  o = SmootherOptions{};
+  o.contact.consistency_sigma = 0.0;
+  EXPECT_THROW(o.validate(), InputError);
+}
+
+TEST(FixedLagSmoother, CausalOutputAtEverySampleAndCountsRejections) {
+  const data::Dataset& ds = shortLog().dataset;
+  SmootherOptions o;
+  FactorGraphSmoother s(ds.robot, test::mountOf(ds), o);
+  data::SensorPlayback pb(ds);
+  data::SensorFrame fr;
+  std::vector<double> t_in;
+  int k = 0;
+  while (pb.next(fr)) {
+    filter::FilterInput in = test::inputOf(fr);
+    ASSERT_TRUE(s.update(in));
+    t_in.push_back(fr.t);
+    // The output at t depends on samples up to t only: it is final when update() returns.
+    EXPECT_EQ(s.current().t, fr.t);
+    if (++k == 500) {
+      EXPECT_FALSE(s.update(in));  // same time again
+      Vec3 nan_gyro = in.gyro;
+      nan_gyro.x() = std::nan("");
+      filter::FilterInput bad = in;
+      bad.gyro = nan_gyro;
+      bad.t = fr.t + 1e-4;
+      EXPECT_FALSE(s.update(bad));
+    }
+  }
+  s.finish();
+  ASSERT_EQ(s.outputs().size(), t_in.size());
+  for (std::size_t i = 0; i < t_in.size(); ++i) ASSERT_EQ(s.outputs()[i].t, t_in[i]);
+  EXPECT_EQ(s.stats().rejected_samples, 2);
+  EXPECT_EQ(s.stats().keyframes, 61);  // 3 s at 20 Hz, plus the first
+  EXPECT_GT(s.stats().marginalizations, 30);
+  // Covariance is reported and positive.
+  EXPECT_GT(s.outputs().back().var.minCoeff(), 0.0);
+  // A sane estimate: the robot trots in place, so it stays within centimetres of the start.
+  const auto& gt = shortLog().truth;
+  const Vec3 d = (s.outputs().back().x.p_w_b - s.outputs().front().x.p_w_b) - (gt.p_w_b.back() - gt.p_w_b.front());
+  EXPECT_LT(d.norm(), 0.05);
+}
+
+TEST(FixedLagSmoother, WindowLongerThanTheLogEqualsBatch) {
+  const data::Dataset& ds = shortLog().dataset;
+  SmootherOptions o;
+  o.window_s = 100.0;                // never marginalizes
+  o.contact.soft = false;            // weights that do not depend on the estimate
+  o.solver.max_iterations = 50;      // converge at every keyframe
+  o.solver.batch_max_iterations = 50;
+  o.solver.batch_reweight_passes = 0;
+  o.reintegrate_gyro_bias = 1e3;     // the same linearisation points in both
+  o.reintegrate_acc_bias = 1e3;
+  const auto fl = runSmoother(ds, o);
+  o.mode = Mode::kBatch;
+  const auto b = runSmoother(ds, o);
+  EXPECT_EQ(fl->stats().marginalizations, 0);
+  const auto kf = fl->keyframes(), kb = b->keyframes();
+  ASSERT_GE(kb.size(), kf.size());
+  double max_dp = 0.0, max_dth = 0.0, max_dv = 0.0;
+  for (std::size_t i = 0; i < kf.size(); ++i) {
+    ASSERT_EQ(kf[i].t, kb[i].t);
+    max_dp = std::max(max_dp, (kf[i].x.p_w_b - kb[i].x.p_w_b).norm());
+    max_dv = std::max(max_dv, (kf[i].x.v_w_b - kb[i].x.v_w_b).norm());
+    max_dth = std::max(max_dth, rotationAngleBetween(kf[i].x.R_w_b, kb[i].x.R_w_b));
+  }
+  EXPECT_LT(max_dp, 1e-6);
+  EXPECT_LT(max_dv, 1e-6);
+  EXPECT_LT(max_dth, 1e-6);
+}
+
+}  // namespace
+}  // namespace proprio::smoother
