@@ -15,3 +15,9 @@ proprio_test(NAME test_filter_alloc
   SOURCES test_filter_alloc.cpp
   DEPS proprio::filter
   TIMEOUT 60)
+
+# Against the simulator's ground truth: GRF, leg odometry, attitude and the paper's findings.
+proprio_test(NAME test_filter_sim
+  SOURCES test_filter_sim.cpp
+  DEPS proprio::filter proprio::sim proprio::datasets
+  TIMEOUT 240)
