@@ -262,6 +262,42 @@ TEST_P(SimConsistency, NoiseFreeTorquesGiveTrueFootForcesThroughFullInverseDynam
   EXPECT_LE(worst, 0.005 * weight);
 }
 
+TEST_P(SimConsistency, JointRatesAndAccelerationsMatchDifferencesOfTheAngles) {
+  // qd = J^-1 v_rel and qdd = J^-1 (a_rel - Jdot qd) against central differences of the true
+  // angles at 1 kHz, RMS relative error over the legs in mid-swing (30 ms away from contact and
+  // from the stance schedule), where the foot force is smooth: in stance the contact stiffness
+  // (~140 Hz) and the 1 kHz force command make qdd vary within a sample.
+  const SimResult& r = run(GetParam(), false);
+  const RobotModel& m = *r.dataset.robot;
+  const Eigen::MatrixXd& q = r.truth.q;
+  double e_qd = 0.0, n_qd = 0.0, e_qdd = 0.0, n_qdd = 0.0;
+  for (int l = 0; l < m.numLegs(); ++l) {
+    const auto ul = static_cast<std::size_t>(l);
+    const Leg& leg = m.leg(l);
+    for (Eigen::Index k = 1030; k + 31 < q.cols(); ++k) {
+      bool swing = true;
+      for (Eigen::Index j = k - 30; j <= k + 30 && swing; ++j)
+        swing = !r.truth.contact[ul][static_cast<std::size_t>(j)] && !r.truth.scheduled_stance[ul][static_cast<std::size_t>(j)];
+      if (!swing) continue;
+      const auto seg = [&](const Eigen::MatrixXd& M, Eigen::Index c) { return M.col(c).segment(leg.first_joint, leg.dof); };
+      const Eigen::VectorXd qd_fd = (seg(q, k + 1) - seg(q, k - 1)) / 2e-3;
+      const Eigen::VectorXd qdd_fd = (seg(q, k + 1) - 2 * seg(q, k) + seg(q, k - 1)) / 1e-6;
+      e_qd += (qd_fd - seg(r.truth.qd, k)).squaredNorm();
+      n_qd += seg(r.truth.qd, k).squaredNorm();
+      e_qdd += (qdd_fd - seg(r.truth.qdd, k)).squaredNorm();
+      n_qdd += seg(r.truth.qdd, k).squaredNorm();
+    }
+  }
+  ASSERT_GT(n_qd, 0.0);
+  const double rel_qd = std::sqrt(e_qd / n_qd), rel_qdd = std::sqrt(e_qdd / n_qdd);
+  std::printf("mid-swing central differences vs analytic: qd %.2e, qdd %.2e (relative RMS)\n", rel_qd, rel_qdd);
+  // Semi-implicit Euler: the stored velocity is the one that moved the position over the last
+  // sub-step, i.e. it lags the position by h / 2 = 0.125 ms: ~omega h / 2 ~ 0.3 % at the swing's
+  // 10-20 Hz content. A wrong Jdot qd or a frame error would give errors of order 1.
+  EXPECT_LT(rel_qd, 5e-3);
+  EXPECT_LT(rel_qdd, 1e-2);
+}
+
 INSTANTIATE_TEST_SUITE_P(Terrains, SimConsistency, ::testing::Values(Terrain::kRigid, Terrain::kSoft),
                          [](const auto& p) { return std::string(toString(p.param)); });
 
