@@ -327,8 +327,6 @@ struct LegState {
   Vec3 x_td = Vec3::Zero();
   Quintic zup, zdown;
   double z_apex = 0.0;
-  double last_stance_z = 0.0;
-  bool last_on_foam = false;
   LegVector q;  // last IK solution (warm start)
 };
 
@@ -568,7 +566,6 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
     s.x = p_w_b + p_b_nom[static_cast<std::size_t>(l)];
     s.x.z() = z_foot0;
     s.q = model->leg(l).q_nominal;
-    s.last_stance_z = z_foot0;
     s.ground.dent_xy = s.x.head<2>();
     if (o.terrain == Terrain::kSoft) s.ground.y = o.foam_height_m - (z_foot0 - r_foot);  // relaxed: u = d
     s.F_cmd = Vec3(0, 0, static_leg_load);
@@ -849,8 +846,6 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
         s.loading = loading;
         if (!s.stance && stance) s.latched = false;
         if (s.stance && !stance) {
-          s.last_stance_z = s.x.z();
-          s.last_on_foam = terrain.overFoam(s.x);
           planSwing(t, l);
         }
         s.stance = stance;

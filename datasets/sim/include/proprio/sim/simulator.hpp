@@ -52,6 +52,8 @@ struct ImuNoise {
 /// The figures used for a grade (from /work/shared/reference/hyq.md; see SIMULATION.md).
 ImuNoise imuNoiseFor(ImuGrade grade);
 
+/// Every field of the model (SIMULATION.md). The defaults are the tuned set that tests/sim
+/// checks; the trunk controller is tuned for the shipped motions, not a general controller.
 struct SimOptions {
   Terrain terrain = Terrain::kRigid;
   Motion motion = Motion::kTrotInPlace;
@@ -62,7 +64,7 @@ struct SimOptions {
   // --- gait -------------------------------------------------------------------------------
   double step_frequency_hz = 1.4;  ///< trot cycles per second [Hz]
   double duty_factor = 0.65;       ///< stance fraction of a cycle, in (0.5, 0.9)
-  double step_height_m = 0.12;     ///< swing apex above the higher of lift-off and touch-down [m]
+  double step_height_m = 0.12;     ///< swing apex above the higher end, at most this above the nominal foot level [m]
   double settle_s = 1.0;           ///< four-leg stance before the first swing [s]
   double load_ramp_s = 0.03;       ///< time over which a new stance foot's share of the wrench ramps in [s]
   double unload_ramp_s = 0.06;     ///< ramp-out before lift-off [s]; 0 = the whole four-leg support
