@@ -10,6 +10,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <future>
 #include <memory>
 #include <set>
 #include <sstream>
@@ -148,7 +150,9 @@ struct Result {
   proprio::cli::EstimatorOutput output;
   json used_config;
   json metrics;  // null without ground truth
-  double wall_s = 0.0;
+  double wall_s = 0.0;     // the estimator itself
+  double metrics_s = 0.0;  // evaluateRun
+  double write_s = 0.0;    // staging the output files
   std::unique_ptr<proprio::StagedDirectory> staged;
 };
 
@@ -156,7 +160,11 @@ void runCommand(const RunArgs& args) {
   const auto estimators = selectEstimators(args.estimator);
   const YAML::Node config = loadConfig(args.config);
   const fs::path out = args.out;
+  using Clock = std::chrono::steady_clock;
+  const auto seconds = [](Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); };
+  const auto t_read = Clock::now();
   const proprio::data::Dataset dataset = proprio::data::readDataset(args.dataset);
+  const double read_s = seconds(t_read);
   const std::string dataset_abs = fs::absolute(args.dataset).lexically_normal().string();
   json run = readExistingRunJson(out, dataset_abs);
   const double log_s =
@@ -168,26 +176,53 @@ void runCommand(const RunArgs& args) {
     r.estimator = e;
     const YAML::Node section = config.IsDefined() && config.IsMap() ? config[e.name] : YAML::Node();
     ProgressBar bar(e.name);
-    const auto t0 = std::chrono::steady_clock::now();
+    const auto t0 = Clock::now();
     r.output = e.run(dataset, section, args.config, r.used_config, [&bar](double f) { bar(f); });
-    r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    r.wall_s = seconds(t0);
     bar.done();
     r.output.trajectory.estimator = e.name;
     if (r.output.trajectory.size() == 0)
       throw InputError(ErrorKind::kEmptyFile, args.dataset, 0, 0, "estimator '" + e.name + "' produced no samples");
+    const auto t_metrics = Clock::now();
 #if PROPRIO_HAVE_EVAL
     if (dataset.groundtruth)
       r.metrics = proprio::eval::evaluateRun(dataset, r.output.trajectory,
                                              r.output.contacts ? &*r.output.contacts : nullptr);
 #endif
+    r.metrics_s = seconds(t_metrics);
     // Stage the estimator's folder; committed only when every estimator has succeeded.
+    const auto t_write = Clock::now();
     r.staged = std::make_unique<proprio::StagedDirectory>(out / e.name);
     const fs::path& dir = r.staged->path();
-    proprio::data::writeTrajectoryCsv(r.output.trajectory, dir / "trajectory.csv");
-    proprio::data::writeTrajectoryTum(r.output.trajectory, dir / "trajectory.tum");
-    if (r.output.legodom) proprio::data::writeLegOdometryCsv(*r.output.legodom, dir / "legodom.csv");
-    if (r.output.contacts) proprio::data::writeContactsCsv(*r.output.contacts, dir / "contacts.csv");
-    if (!r.metrics.is_null()) proprio::writeFileAtomic(dir / "metrics.json", r.metrics.dump(2) + "\n");
+    // The files are independent: format and write them concurrently (the trajectory is ~60 % of
+    // the bytes). An exception in any of them propagates and the staged folder is discarded.
+    std::vector<std::function<void()>> jobs;
+    jobs.emplace_back([&] { proprio::data::writeTrajectoryCsv(r.output.trajectory, dir / "trajectory.csv"); });
+    jobs.emplace_back([&] {
+      proprio::data::writeTrajectoryTum(r.output.trajectory, dir / "trajectory.tum");
+      if (!r.metrics.is_null()) proprio::writeFileAtomic(dir / "metrics.json", r.metrics.dump(2) + "\n");
+    });
+    if (r.output.legodom)
+      jobs.emplace_back([&] { proprio::data::writeLegOdometryCsv(*r.output.legodom, dir / "legodom.csv"); });
+    if (r.output.contacts)
+      jobs.emplace_back([&] { proprio::data::writeContactsCsv(*r.output.contacts, dir / "contacts.csv"); });
+    std::vector<std::future<void>> pending;
+    for (std::size_t j = 1; j < jobs.size(); ++j) pending.push_back(std::async(std::launch::async, jobs[j]));
+    std::exception_ptr first_error;
+    try {
+      jobs[0]();
+    } catch (...) {
+      first_error = std::current_exception();
+    }
+    for (auto& p : pending) {
+      try {
+        p.get();
+      } catch (...) {
+        if (!first_error) first_error = std::current_exception();
+      }
+    }
+    if (first_error) std::rethrow_exception(first_error);
+    r.write_s = seconds(t_write);
     results.push_back(std::move(r));
   }
 
@@ -209,14 +244,15 @@ void runCommand(const RunArgs& args) {
   proprio::writeFileAtomic(out / "run.json", run.dump(2) + "\n");
 
   // One-screen summary.
-  std::printf("proprio run: %s (%s, %.1f s of log, %zu IMU samples)\n", dataset_abs.c_str(), dataset.meta.terrain.c_str(),
-              log_s, dataset.imu.size());
+  std::printf("proprio run: %s (%s, %.1f s of log, %zu IMU samples; read in %.3f s)\n", dataset_abs.c_str(),
+              dataset.meta.terrain.c_str(), log_s, dataset.imu.size(), read_s);
   for (const auto& r : results) {
     const auto& st = r.output.stats;
     const double rate = r.wall_s > 0.0 ? log_s / r.wall_s : 0.0;
-    std::printf("\n  %-9s %zu samples in %.3f s (%.0fx real time, %.2f us/sample)\n", r.estimator.name.c_str(),
-                r.output.trajectory.size(), r.wall_s, rate,
-                1e6 * r.wall_s / static_cast<double>(std::max<std::size_t>(1, r.output.trajectory.size())));
+    std::printf("\n  %-9s %zu samples in %.3f s (%.0fx real time, %.2f us/sample); metrics %.3f s, writing %.3f s\n",
+                r.estimator.name.c_str(), r.output.trajectory.size(), r.wall_s, rate,
+                1e6 * r.wall_s / static_cast<double>(std::max<std::size_t>(1, r.output.trajectory.size())), r.metrics_s,
+                r.write_s);
     if (st.contains("rejected_measurements"))
       std::printf("            rejected measurements: %lld", st["rejected_measurements"].get<long long>());
     if (st.contains("legodom_missing"))
