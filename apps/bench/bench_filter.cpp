@@ -6,6 +6,7 @@
 
 #include <memory>
 
+#include "proprio/core/leg_kinematics.hpp"
 #include "proprio/datasets/io.hpp"
 #include "proprio/filter/proprio_filter.hpp"
 #include "proprio/sim/simulator.hpp"
@@ -122,6 +123,65 @@ void BM_NloXkf(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_NloXkf);
+
+// The core functions the GRF + contact step calls per sample for all four legs, for attribution.
+void BM_CoreKinematics4Legs(benchmark::State& state) {
+  const Log& log = trotLog();
+  const RobotModel& m = *log.dataset.robot;
+  LegWorkspace ws;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto& in = log.inputs[k];
+    for (const auto& leg : m.legs()) {
+      LegJacobian J;
+      benchmark::DoNotOptimize(legForwardKinematics(leg, in.q.segment(leg.first_joint, leg.dof), ws, &J));
+    }
+    if (++k == log.inputs.size()) k = 0;
+  }
+}
+BENCHMARK(BM_CoreKinematics4Legs);
+
+void BM_CoreBiasTorques4Legs(benchmark::State& state) {
+  const Log& log = trotLog();
+  const RobotModel& m = *log.dataset.robot;
+  LegWorkspace ws;
+  LegVector h(3);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto& in = log.inputs[k];
+    for (const auto& leg : m.legs())
+      legBiasTorques(leg, in.q.segment(leg.first_joint, leg.dof), in.qd.segment(leg.first_joint, leg.dof), in.gyro,
+                     Vec3(0, 0, -kStandardGravity), ws, h);
+    benchmark::DoNotOptimize(h.data());
+    if (++k == log.inputs.size()) k = 0;
+  }
+}
+BENCHMARK(BM_CoreBiasTorques4Legs);
+
+void BM_CoreGrfFromTorques4Legs(benchmark::State& state) {
+  const Log& log = trotLog();
+  const RobotModel& m = *log.dataset.robot;
+  std::vector<LegJacobian> J;
+  for (const auto& leg : m.legs()) J.push_back(footJacobian(leg, log.inputs[0].q.segment(leg.first_joint, leg.dof)));
+  const LegVector h = LegVector::Zero(3);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto& in = log.inputs[k];
+    for (std::size_t l = 0; l < J.size(); ++l)
+      benchmark::DoNotOptimize(grfFromTorques(J[l], in.tau.segment(m.legs()[l].first_joint, 3), h));
+    if (++k == log.inputs.size()) k = 0;
+  }
+}
+BENCHMARK(BM_CoreGrfFromTorques4Legs);
+
+void BM_CoreProjectToSO3(benchmark::State& state) {
+  Mat3 M = expSO3(Vec3(0.3, -0.2, 0.1)) + 1e-3 * Mat3::Ones();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(projectToSO3(M).data());
+    M(0, 1) += 1e-12;
+  }
+}
+BENCHMARK(BM_CoreProjectToSO3);
 
 void BM_LtvKf(benchmark::State& state) {
   filter::LtvKalmanFilter kf(filter::LtvKfOptions{});
