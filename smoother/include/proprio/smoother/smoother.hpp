@@ -85,7 +85,7 @@ struct SmootherOptions {
     int max_iterations = 1;         ///< per keyframe solve (fixed-lag; warm-started Gauss-Newton-like steps) [-]
     bool dense = false;             ///< fixed-lag: DENSE_NORMAL_CHOLESKY instead of SuiteSparse
     int batch_max_iterations = 30;  ///< per batch solve [-]
-    int batch_reweight_passes = 1;  ///< batch: re-weight the soft contacts from the solution and solve again [-]
+    int batch_reweight_passes = 0;  ///< batch: re-weight the soft contacts from the solution and solve again [-] (docs/smoother.md)
     bool covariance = true;         ///< output the marginal covariance of the newest keyframe
   } solver;
 
