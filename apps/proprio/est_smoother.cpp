@@ -5,6 +5,7 @@
 // the IMU rate.
 #include <yaml-cpp/yaml.h>
 
+#include <charconv>
 #include <functional>
 #include <sstream>
 #include <variant>
@@ -94,7 +95,6 @@ void readSection(const YAML::Node& node, const std::string& prefix, const std::v
 std::string toYaml(SmootherOptions o) {
   std::string loss = factors::robustLossName(o.legodom.loss);
   std::ostringstream out;
-  out.precision(17);
   std::string section;
   for (const auto& k : keysFor(o, loss)) {
     const auto dot = k.name.find('.');
@@ -103,7 +103,11 @@ std::string toYaml(SmootherOptions o) {
     if (sec != section && !sec.empty()) out << sec << ":\n";
     section = sec;
     out << (sec.empty() ? "" : "  ") << leaf << ": ";
-    if (auto* d = std::get_if<double*>(&k.target)) out << **d;
+    if (auto* d = std::get_if<double*>(&k.target)) {
+      char buf[32];
+      const auto res = std::to_chars(buf, buf + sizeof(buf), **d);  // shortest round-trip form
+      out << std::string(buf, res.ptr);
+    }
     if (auto* i = std::get_if<int*>(&k.target)) out << **i;
     if (auto* b = std::get_if<bool*>(&k.target)) out << (**b ? "true" : "false");
     if (auto* s = std::get_if<std::string*>(&k.target)) out << **s;
