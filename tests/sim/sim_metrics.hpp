@@ -93,30 +93,59 @@ inline double powerAbove(const std::vector<double>& x, double fs, double f_min) 
   return segments ? total / segments : 0.0;
 }
 
-/// Loading (10 % -> 90 %) and unloading (90 % -> 10 %) times [s] of the vertical ground force of
-/// one stance, relative to its mean over the middle half of the stance. The search runs over the
-/// stance widened by `margin` samples on both sides.
+/// Loading and unloading times [s] of the vertical ground force of one stance (issue 3, item 2).
+/// Definition:
+///  - F is the true vertical ground force of the stance's leg, lightly low-passed by a centred
+///    11-sample (10 ms) moving average, so that the 2-3 ms touchdown impact spike of rigid ground
+///    cannot by itself reach the thresholds (the average's own 10 -> 90 % step response is 8 ms,
+///    which can only lengthen the times it measures).
+///  - The window is the scheduled stance widened by `margin` samples on both sides (the true
+///    contact may begin before the scheduled touchdown or end after the scheduled lift-off).
+///  - P is the stance's quasi-static load: the median of F over the middle half of the scheduled
+///    stance. (Not the maximum: the trunk controller moves a stance foot's force by +-10 % on
+///    rigid ground and the foam's bounce by +-40 %; against the maximum, "90 %" would often be
+///    reached only in mid-stance, long after the hand-over is complete.)
+///  - Loading: from the last sample below 0.1 P before F first reaches 0.9 P (searching from the
+///    window start, i.e. from touchdown) to that sample: the final 10 -> 90 % transit.
+///  - Unloading: from the last sample at or above 0.9 P to the first sample after it below 0.1 P
+///    (before lift-off): the final 90 -> 10 % transit.
+/// `valid` is false when the window leaves the log or a transit is not found.
 struct RiseFall {
   double rise = 0.0;
   double fall = 0.0;
+  bool valid = false;
 };
 inline RiseFall riseFall(const SimTruth& tr, const Stance& s, std::size_t margin) {
-  const auto& F = tr.F_w_foot[static_cast<std::size_t>(s.leg)];
-  const std::size_t len = s.end - s.begin;
-  double ref = 0.0;
-  for (std::size_t k = s.begin + len / 4; k < s.begin + 3 * len / 4; ++k) ref += F[k].z();
-  ref /= static_cast<double>(len / 2);
-  const std::size_t a = s.begin > margin ? s.begin - margin : 0;
-  const std::size_t b = std::min(tr.t.size(), s.end + margin);
-  std::size_t k10 = a, k90 = a;
-  while (k10 < b && F[k10].z() < 0.1 * ref) ++k10;
-  while (k90 < b && F[k90].z() < 0.9 * ref) ++k90;
-  std::size_t j10 = b - 1, j90 = b - 1;
-  while (j10 > a && F[j10].z() < 0.1 * ref) --j10;
-  while (j90 > a && F[j90].z() < 0.9 * ref) --j90;
   RiseFall r;
+  const auto& Fw = tr.F_w_foot[static_cast<std::size_t>(s.leg)];
+  const std::size_t n = tr.t.size();
+  constexpr std::size_t kHalf = 5;  // moving average over 2 kHalf + 1 samples
+  if (s.begin < margin + kHalf || s.end + margin + kHalf > n) return r;
+  const std::size_t a = s.begin - margin, b = s.end + margin;  // window [a, b)
+  std::vector<double> F(b - a);
+  for (std::size_t k = a; k < b; ++k) {
+    double sum = 0.0;
+    for (std::size_t j = k - kHalf; j <= k + kHalf; ++j) sum += Fw[j].z();
+    F[k - a] = sum / static_cast<double>(2 * kHalf + 1);
+  }
+  std::vector<double> mid(F.begin() + static_cast<std::ptrdiff_t>(margin + (s.end - s.begin) / 4),
+                          F.begin() + static_cast<std::ptrdiff_t>(margin + 3 * (s.end - s.begin) / 4));
+  std::nth_element(mid.begin(), mid.begin() + static_cast<std::ptrdiff_t>(mid.size() / 2), mid.end());
+  const double P = mid[mid.size() / 2];
+  if (!(P > 0.0)) return r;
+  const std::size_t m = F.size();
+  std::size_t k90 = 0;
+  while (k90 < m && F[k90] < 0.9 * P) ++k90;
+  std::size_t k10 = k90;
+  while (k10 > 0 && F[k10 - 1] >= 0.1 * P) --k10;  // k10: first sample of the final rise above 10 %
+  std::size_t j90 = m - 1;
+  while (j90 > 0 && F[j90] < 0.9 * P) --j90;
+  std::size_t j10 = j90;
+  while (j10 < m && F[j10] >= 0.1 * P) ++j10;  // first sample below 10 % after it
+  if (k10 == 0 || j10 >= m) return r;  // the window starts or ends above 10 %
   r.rise = (static_cast<double>(k90) - static_cast<double>(k10)) * 1e-3;
   r.fall = (static_cast<double>(j10) - static_cast<double>(j90)) * 1e-3;
+  r.valid = true;
   return r;
 }
 

@@ -92,29 +92,41 @@ TEST(SimPhysics, AccZHasTouchdownSpikesOnRigidAndLongerPhasesOnSoft) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// 2. GRF loading and unloading, 10 % -> 90 % of the stance's mid-half mean vertical force.
+// 2. GRF loading and unloading: 10 % -> 90 % of each stance's quasi-static vertical force
+//    (test::riseFall: 10 ms centred moving average, reference = median over the middle half of
+//    the stance, loading = the final 10 -> 90 % transit after touchdown, unloading = the final
+//    90 -> 10 % transit before lift-off), median over the stances; stances whose window leaves
+//    the log are skipped. Issue 3: soft >= 2x rigid for both.
 // ---------------------------------------------------------------------------------------------
-TEST(SimPhysics, GrfLoadingAndUnloadingAreSlowerOnFoam) {
+TEST(SimPhysics, GrfLoadingAndUnloadingOnSoftAtLeastTwiceRigid) {
   auto times = [](const SimResult& r, std::vector<double>& rise, std::vector<double>& fall) {
+    std::size_t n = 0;
     for (const auto& s : test::stances(r.truth, kSettleEnd)) {
+      ++n;
       const auto rf = test::riseFall(r.truth, s, 60);
+      if (!rf.valid) continue;
       rise.push_back(rf.rise);
       fall.push_back(rf.fall);
     }
+    return n;
   };
   std::vector<double> rr, rf, sr, sf;
-  times(run(Terrain::kRigid, true), rr, rf);
-  times(run(Terrain::kSoft, true), sr, sf);
-  const double mean_rr = std::accumulate(rr.begin(), rr.end(), 0.0) / static_cast<double>(rr.size());
-  const double mean_sr = std::accumulate(sr.begin(), sr.end(), 0.0) / static_cast<double>(sr.size());
-  std::printf("GRF rise: rigid median %.3f s (mean %.3f), soft median %.3f s (mean %.3f); fall: rigid %.3f s, soft %.3f s\n",
-              median(rr), mean_rr, median(sr), mean_sr, median(rf), median(sf));
-  // Issue 3 asks for soft >= 2x rigid. What the model gives (see the report and
-  // SIMULATION.md §9): both terrains share the trot's 0.1 s four-leg load hand-over, so the
-  // medians differ by less than 2x. These bounds are what the data shows, not the target.
-  EXPECT_GT(median(sr), 1.2 * median(rr));
-  EXPECT_GT(median(sf), 1.5 * median(rf));
-  EXPECT_GE(mean_sr, 2.0 * mean_rr);
+  const std::size_t n_rigid = times(run(Terrain::kRigid, true), rr, rf);
+  const std::size_t n_soft = times(run(Terrain::kSoft, true), sr, sf);
+  std::printf("GRF 10->90 %% loading median: rigid %.3f s, soft %.3f s (ratio %.1f); unloading: rigid %.3f s, soft %.3f s "
+              "(ratio %.1f); %zu/%zu and %zu/%zu stances measured\n",
+              median(rr), median(sr), median(sr) / median(rr), median(rf), median(sf), median(sf) / median(rf), rr.size(),
+              n_rigid, sr.size(), n_soft);
+  // Nearly every complete stance must be measurable (a transit not found is not quietly dropped).
+  ASSERT_GE(rr.size(), 100u);
+  ASSERT_GE(sr.size(), 100u);
+  EXPECT_GE(rr.size() + 2, n_rigid);
+  EXPECT_GE(sr.size() + 2, n_soft);
+  // The rigid times are real transits, not the sample period (the impact spike is averaged out).
+  EXPECT_GT(median(rr), 0.010);
+  EXPECT_GT(median(rf), 0.010);
+  EXPECT_GE(median(sr), 2.0 * median(rr));
+  EXPECT_GE(median(sf), 2.0 * median(rf));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -240,6 +240,14 @@ class TerrainModel {
       g.y = 0.0;  // a fresh spot: the old dent is elsewhere
       g.dent_xy = xy;
     }
+    // A foot that is not yet in foam contact and is already deeper than the dent under it (by
+    // more than 2 cm) came in from the side below the top: the side faces are not modelled, so
+    // it feels no foam (rather than the top's law at a large compression).
+    if (!g.foam_contact && d > g.y + 0.02) {
+      g.foam_stuck = false;
+      relaxFree(g, h);
+      return F;
+    }
     const double k1 = o_.foam_relaxing_stiffness_npm;
     const double ddot = -v.z();
     const double F_el = d > 0.0 ? foamElastic(d) + k1 * (d - g.y) : 0.0;
@@ -321,6 +329,10 @@ struct LegState {
   Vec3 x_contact = Vec3::Zero();
   double share = 1.0;  // load share weight s in (0, 1]
   bool loading = false;  // first half of the stance
+  // §3 hand-over: times of the scheduled touchdown, of the detected contact and of the start of
+  // this leg's unloading (once every newer stance leg is in contact).
+  double t_stance = -1e300, t_contact = 0.0, t_handover = 0.0;
+  bool handover = false;
   // swing
   double t_lo = 0.0, T_sw = 0.0;
   Vec3 x_lo = Vec3::Zero();
@@ -424,11 +436,12 @@ void SimOptions::validate() const {
   if (!(step_height_m > 0.0 && step_height_m <= 0.3)) badOption("step_height_m must be in (0, 0.3]");
   nonneg(settle_s, "settle_s");
   positive(load_ramp_s, "load_ramp_s");
-  nonneg(unload_ramp_s, "unload_ramp_s");
-  if (unload_ramp_s > duty_factor / step_frequency_hz - 0.5 / step_frequency_hz + 1e-12 && unload_ramp_s > 0.0)
+  positive(unload_ramp_s, "unload_ramp_s");
+  if (unload_ramp_s > duty_factor / step_frequency_hz - 0.5 / step_frequency_hz + 1e-12)
     badOption("unload_ramp_s must not exceed the four-leg support time");
   if (load_ramp_s > 0.4 * duty_factor / step_frequency_hz) badOption("load_ramp_s must be at most 40% of the stance time");
   nonneg(touchdown_speed_mps, "touchdown_speed_mps");
+  if (!(handover_load_fraction >= 0.0 && handover_load_fraction <= 0.9)) badOption("handover_load_fraction must be in [0, 0.9]");
   positive(gravity_mps2, "gravity_mps2");
   positive(foot_mass_kg, "foot_mass_kg");
   positive(structure_freq_hz, "structure_freq_hz");
@@ -497,8 +510,6 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
   const double T = 1.0 / o.step_frequency_hz;
   const double T_st = o.duty_factor * T;
   const double T_sw = T - T_st;
-  // Unloading spans the four-leg support before lift-off unless the options set it (§3).
-  const double unload_ramp = o.unload_ramp_s > 0.0 ? o.unload_ramp_s : T_st - 0.5 * T;
 
   // §1 Lumped trunk: base + every leg link at the nominal stance, minus the foot masses.
   std::vector<Vec3> p_b_nom(static_cast<std::size_t>(L));
@@ -630,6 +641,8 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
   Vec3 gyro_sum = Vec3::Zero(), acc_sum = Vec3::Zero();
   int sum_count = 0;
 
+  // Scheduled stance or swing of leg l at time t; `share` is the schedule's bound on the load
+  // share, which is zero at lift-off (§3).
   auto schedule = [&](double t, int l, bool& stance, double& share, double& phase_time, bool& loading) {
     loading = false;
     if (t < o.settle_s) {
@@ -644,9 +657,7 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
       stance = true;
       phase_time = ph * T;  // time since touchdown
       loading = phase_time < 0.5 * T_st;
-      const double in = smoothstep(phase_time / o.load_ramp_s);
-      const double out = smoothstep((T_st - phase_time) / unload_ramp);
-      share = std::max(1e-3, std::min(in, out));
+      share = smoothstep((T_st - phase_time) / o.unload_ramp_s);
     } else {
       stance = false;
       share = 0.0;
@@ -712,6 +723,12 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
     a.z() = az;
   };
 
+  // A stance leg carries load once its contact is detected (during settling: always). Until
+  // then it keeps reaching down (§3).
+  auto bearing = [&](const LegState& s) {
+    return s.stance && (s.latched || s.F_ground.z() > 0.0 || s.t_stance < o.settle_s);
+  };
+
   // §3 Trunk controller: desired wrench, distributed over loaded feet (1 kHz).
   auto control = [&](double t) {
     const Reference ref = plan.at(t);
@@ -728,7 +745,7 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
     const Vec3 e_p = p_des - p_w_b;
     const Vec3 e_v = v_des - v_w_b;
     int n_swing = 0;
-    for (const LegState& s : legs) n_swing += s.stance ? 0 : 1;
+    for (const LegState& s : legs) n_swing += bearing(s) ? 0 : 1;
     Vec3 F_w(M * (o.kp_xy * e_p.x() + o.kd_xy * e_v.x()), M * (o.kp_xy * e_p.y() + o.kd_xy * e_v.y()),
              M * (o.kp_height * e_p.z() + o.kd_height * e_v.z()));
     F_w -= (M + n_swing * o.foot_mass_kg) * g_w;
@@ -743,14 +760,14 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
     // A_i = [I; S(r_i)], regularised for the rank-5 two-foot case.
     Mat6 G = 1e-6 * Mat6::Identity();
     for (LegState& s : legs) {
-      if (!s.stance) continue;
+      if (!bearing(s)) continue;
       Eigen::Matrix<double, 6, 3> A;
       A << Mat3::Identity(), skew(s.x - p_w_b);
       G += s.share * A * A.transpose();
     }
     const Vec6 y = G.ldlt().solve(wrench);
     for (LegState& s : legs) {
-      if (!s.stance) {
+      if (!bearing(s)) {
         s.F_cmd.setZero();
         continue;
       }
@@ -772,7 +789,16 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
     double u_struct = 0.0;
     for (int l = 0; l < L; ++l) {
       LegState& s = legs[static_cast<std::size_t>(l)];
-      if (s.stance) {
+      if (!bearing(s) && s.stance) {
+        // Late contact: the foot keeps descending at the touchdown speed from the end of its
+        // swing trajectory, under the swing impedance, until it touches the ground.
+        Vec3 xd, vd, ad;
+        swingReference(s, t, xd, vd, ad);
+        xd.z() -= o.touchdown_speed_mps * (t - s.t_lo - s.T_sw);
+        vd = Vec3(0, 0, -o.touchdown_speed_mps);
+        ad.setZero();
+        s.F_leg = o.swing_stiffness_npm * (xd - s.x) + o.swing_damping_nspm * (vd - s.v) + o.foot_mass_kg * (ad - g_w);
+      } else if (s.stance) {
         // Force control plus damping of the foot's velocity relative to the trunk point at it.
         const Vec3 v_att = v_w_b + R_w_b * omega_b.cross(R_w_b.transpose() * (s.x - p_w_b));
         s.F_leg = -s.F_cmd + o.stance_damping_nspm * (v_att - s.v);
@@ -780,6 +806,7 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
         // rigid ground; on foam it resists the sinking foot).
         if (!s.latched && s.F_ground.z() > 0.0) {
           s.latched = true;
+          s.t_contact = t;
           s.x_contact = s.x;
         }
         if (s.latched) s.F_leg += o.stance_stiffness_npm * (s.x_contact - s.x);
@@ -844,12 +871,45 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
         bool loading;
         schedule(t, l, stance, share, pt, loading);
         s.loading = loading;
-        if (!s.stance && stance) s.latched = false;
+        if (!s.stance && stance) {
+          s.latched = false;
+          s.handover = false;
+          s.t_stance = t;
+        }
         if (s.stance && !stance) {
           planSwing(t, l);
         }
         s.stance = stance;
-        s.share = stance ? share : 0.0;
+        s.share = share;  // the schedule's bound; the hand-over below
+      }
+      // §3 Load hand-over, driven by contact detection: a new stance leg's share ramps in over
+      // load_ramp_s from its detected contact; a leg starts to unload (over unload_ramp_s) once
+      // every leg that began its stance after it is in contact and carries at least
+      // handover_load_fraction of an even split of the weight over the stance legs.
+      for (LegState& s : legs) {
+        if (!s.stance) {
+          s.share = 0.0;
+          continue;
+        }
+        if (t < o.settle_s) continue;
+        if (!s.handover) {
+          int n_stance = 0;
+          for (const LegState& m : legs) n_stance += m.stance ? 1 : 0;
+          const double f_min = o.handover_load_fraction * M * o.gravity_mps2 / n_stance;
+          bool newer = false, all_in_contact = true;
+          for (const LegState& m : legs)
+            if (m.stance && m.t_stance > s.t_stance) {
+              newer = true;
+              all_in_contact = all_in_contact && m.latched && m.F_ground.z() >= f_min;
+            }
+          if (newer && all_in_contact) {
+            s.handover = true;
+            s.t_handover = t;
+          }
+        }
+        const double in = s.t_stance < o.settle_s ? 1.0 : (s.latched ? smoothstep((t - s.t_contact) / o.load_ramp_s) : 0.0);
+        const double out = s.handover ? 1.0 - smoothstep((t - s.t_handover) / o.unload_ramp_s) : 1.0;
+        s.share = std::max(1e-3, std::min({s.share, in, out}));
       }
       if (j == 0) control(t);
       dynamics(t);

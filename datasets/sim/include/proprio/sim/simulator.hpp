@@ -66,8 +66,9 @@ struct SimOptions {
   double duty_factor = 0.65;       ///< stance fraction of a cycle, in (0.5, 0.9)
   double step_height_m = 0.12;     ///< swing apex above the higher end, at most this above the nominal foot level [m]
   double settle_s = 1.0;           ///< four-leg stance before the first swing [s]
-  double load_ramp_s = 0.03;       ///< time over which a new stance foot's share of the wrench ramps in [s]
-  double unload_ramp_s = 0.06;     ///< ramp-out before lift-off [s]; 0 = the whole four-leg support
+  double load_ramp_s = 0.015;      ///< a new stance foot's load share ramps in over this time from its detected contact [s]
+  double unload_ramp_s = 0.03;     ///< a stance foot's share ramps out over this time once every newer stance foot is in contact, and at the latest before lift-off [s]
+  double handover_load_fraction = 0.25; ///< a foot unloads once every newer stance foot carries this fraction of M g / n_stance [-]
   double touchdown_speed_mps = 0.35;  ///< downward speed at the end of a swing trajectory [m/s]
   bool sensor_noise = true;        ///< false: ideal sensors (exact q, qd, tau, noise-free IMU and mocap)
 
@@ -93,7 +94,7 @@ struct SimOptions {
   double placement_position_gain = 1.0;  ///< position error -> desired velocity in the placement [1/s]
   double friction_coeff = 0.7;     ///< friction cone used by the controller [-]
   double touchdown_normal_force_n = 60.0;  ///< smallest commanded normal force, first half of a stance [N]
-  double min_normal_force_n = 10.0;  ///< smallest commanded normal force, second half of a stance [N]
+  double min_normal_force_n = 0.0;  ///< smallest commanded normal force, second half of a stance (0: an unloaded foot only rests) [N]
 
   // --- rigid ground -----------------------------------------------------------------------
   double ground_stiffness_npm = 8e5;    ///< normal contact stiffness [N/m], >= 1e5
