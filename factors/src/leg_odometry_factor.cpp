@@ -21,8 +21,9 @@ LegVelocityFactor::LegVelocityFactor(const LegOdometryFactorOptions& options, co
   set_num_residuals(0);
 }
 
-void LegVelocityFactor::addSample(double tau, const PreintegratedDeltas& d, const Vec3& v_b, double weight) {
-  samples_.push_back(Sample{tau, d.dR, d.dv, d.JRg, d.Jvg, d.Jva, v_b, weight});
+void LegVelocityFactor::addSample(double tau, const PreintegratedDeltas& d, const Vec3& v_b, double weight,
+                                  double base_weight) {
+  samples_.push_back(Sample{tau, d.dR, d.dv, d.JRg, d.Jvg, d.Jva, v_b, weight, base_weight < 0.0 ? weight : base_weight});
   set_num_residuals(3 * static_cast<int>(samples_.size()));
 }
 

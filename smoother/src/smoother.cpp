@@ -206,7 +206,6 @@ void FactorGraphSmoother::solveWindow(int max_iterations) {
   so.parameter_tolerance = 1e-10;
   // Warm-started, nearly linear problems: start with (almost) Gauss-Newton steps.
   so.initial_trust_region_radius = 1e10;
-  so.jacobi_scaling = false;
   ceres::Solver::Summary summary;
   const auto t0 = std::chrono::steady_clock::now();
   ceres::Solve(so, problem_.get(), &summary);

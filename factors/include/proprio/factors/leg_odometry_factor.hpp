@@ -44,6 +44,7 @@ class LegVelocityFactor final : public ceres::CostFunction {
     Mat3 JRg, Jvg, Jva;
     Vec3 v_b;        ///< measured base velocity, base frame [m/s]
     double weight;   ///< W_k in [0, 1]
+    double base_weight;  ///< the part of W_k that does not depend on the estimate (re-weighting keeps it)
   };
 
   /// (b_g_lin, b_a_lin): the bias the deltas were integrated about. `g_w` gravity [m/s²].
@@ -52,7 +53,7 @@ class LegVelocityFactor final : public ceres::CostFunction {
   void reserve(std::size_t n) { samples_.reserve(n); }
   /// Adds a sample; the residual count grows by 3. Add samples before the factor is handed to a
   /// ceres::Problem (the problem reads the residual count once).
-  void addSample(double tau, const PreintegratedDeltas& d, const Vec3& v_b, double weight);
+  void addSample(double tau, const PreintegratedDeltas& d, const Vec3& v_b, double weight, double base_weight = -1.0);
   std::size_t numSamples() const { return samples_.size(); }
   Sample& sample(std::size_t k) { return samples_[k]; }
   const Sample& sample(std::size_t k) const { return samples_[k]; }
