@@ -9,6 +9,10 @@ namespace proprio {
 namespace {
 constexpr double kSmallAngle = 1e-8;
 constexpr double kPi = 3.14159265358979323846;
+constexpr int kPolarMaxIterations = 30;
+// Stop once a Newton step moves X by less than this (Frobenius); the returned X is then within
+// ~tolerance^2 (i.e. rounding) of the polar factor.
+constexpr double kPolarStepTolerance = 1e-9;
 }  // namespace
 
 Mat3 skew(const Vec3& v) {
@@ -97,11 +101,46 @@ Mat3 saturate(const Mat3& X) { return X.cwiseMax(-1.0).cwiseMin(1.0); }
 
 Mat3 symmetricPart(const Mat3& X) { return 0.5 * (X + X.transpose()); }
 
-Mat3 projectToSO3(const Mat3& M) {
+Mat3 projectToSO3Svd(const Mat3& M) {
   Eigen::JacobiSVD<Mat3> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Mat3 D = Mat3::Identity();
   D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0 ? -1.0 : 1.0;
   return svd.matrixU() * D * svd.matrixV().transpose();
+}
+
+Mat3 projectToSO3(const Mat3& M) {
+  // Newton's iteration for the orthogonal polar factor U of M = U H (Higham 1986):
+  //   X_0 = M,  X_{k+1} = (g_k X_k + X_k^-T / g_k) / 2,
+  // with the Frobenius scaling g_k = (|X_k^-1|_F / |X_k|_F)^(1/2) while X_k is far from
+  // orthogonal. For det M > 0, U is the closest rotation (the SVD's U V^T). Convergence is
+  // quadratic: once a step changes X by d, X_{k+1} is within ~d^2 of U. X^-T has the columns
+  // (x1 x x2, x2 x x0, x0 x x1) / det X.
+  Mat3 X = M;
+  bool scale = true;
+  for (int k = 0; k < kPolarMaxIterations; ++k) {
+    const Vec3 x0 = X.col(0);
+    const Vec3 x1 = X.col(1);
+    const Vec3 x2 = X.col(2);
+    const Vec3 c0 = x1.cross(x2);
+    const double det = x0.dot(c0);
+    if (!(det > 0.0) || !std::isfinite(det)) break;  // det <= 0 or NaN: the SVD decides
+    Mat3 Xit;
+    Xit.col(0) = c0 / det;
+    Xit.col(1) = x2.cross(x0) / det;
+    Xit.col(2) = x0.cross(x1) / det;
+    Mat3 Xn;
+    if (scale) {
+      const double g = std::sqrt(std::sqrt(Xit.squaredNorm() / X.squaredNorm()));
+      Xn = 0.5 * (g * X + Xit / g);
+    } else {
+      Xn = 0.5 * (X + Xit);
+    }
+    const double d2 = (Xn - X).squaredNorm();
+    X = Xn;
+    if (d2 < 1e-4) scale = false;
+    if (d2 < kPolarStepTolerance * kPolarStepTolerance) return X;
+  }
+  return projectToSO3Svd(M);
 }
 
 Mat3 rotationFromQuaternion(const Quat& q) { return q.normalized().toRotationMatrix(); }

@@ -6,5 +6,6 @@ proprio_test(NAME test_core
     test_leg_dynamics.cpp
     test_robot_loader.cpp
     test_atomic_output.cpp
+    test_fast_paths.cpp
   DEPS proprio::core
   TIMEOUT 120)

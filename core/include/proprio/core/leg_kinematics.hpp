@@ -80,11 +80,28 @@ void legBiasTorques(const Leg& leg, const LegVectorRef& q_leg, const LegVectorRe
                     const Vec3& omega_b, const Vec3& g_b, LegWorkspace& ws,
                     Eigen::Ref<Eigen::VectorXd> h_out);
 
+/// legBiasTorques for the pose whose forward kinematics fk already holds, without trigonometry:
+/// fk must be the workspace of legForwardKinematics(leg, q_leg, fk) (or legInverseDynamics) for
+/// the same leg and joint angles; only its R_prev_i and R_b_i are read. Same h, same equation.
+void legBiasTorquesFromKinematics(const Leg& leg, const LegWorkspace& fk, const LegVectorRef& qd_leg,
+                                  const Vec3& omega_b, const Vec3& g_b, Eigen::Ref<Eigen::VectorXd> h_out);
+
+/// Smallest Hadamard ratio |det J| / (|J_0| |J_1| |J_2|) (1 for orthogonal columns, 0 when
+/// singular) for which grfFromTorques solves a square 3 x 3 J in closed form; below it the
+/// complete orthogonal decomposition is used.
+inline constexpr double kGrfMinHadamardRatio = 1e-3;
+
 /// Ground reaction force on the foot from joint torques (the paper's eq. 3 without alpha):
 ///   F_b = -(J^T)^+ (tau - h),
 /// the exact inverse for a square J, least squares for dof > 3 and the minimum-norm solution for
 /// dof < 3 or a singular J (complete orthogonal decomposition; a straight leg gives no vertical
 /// force, never inf/NaN). [N], base frame.
+/// For a 3 x 3 J with Hadamard ratio >= kGrfMinHadamardRatio: the closed-form inverse (cofactors
+/// over det J), equal to the decomposition's solution to rounding (~1e-16 cond).
 Vec3 grfFromTorques(const LegJacobian& J_b_foot, const LegVectorRef& tau_leg, const LegVectorRef& h_leg);
+
+/// The same F_b by the complete orthogonal decomposition for every J (the reference and fallback
+/// of grfFromTorques).
+Vec3 grfFromTorquesCod(const LegJacobian& J_b_foot, const LegVectorRef& tau_leg, const LegVectorRef& h_leg);
 
 }  // namespace proprio

@@ -49,9 +49,14 @@ Mat3 saturate(const Mat3& X);
 /// P(X) = (X + X^T) / 2, the symmetric part of a square matrix (the paper's eq. 5).
 Mat3 symmetricPart(const Mat3& X);
 
-/// Project a nearly orthogonal matrix onto SO(3) (closest rotation in the Frobenius norm, by SVD,
-/// with det = +1 enforced).
+/// Project a nearly orthogonal matrix onto SO(3) (closest rotation in the Frobenius norm, with
+/// det = +1 enforced). For det M > 0 by Newton's polar iteration X <- (g X + X^-T / g) / 2
+/// (scaled while far from orthogonal; a handful of 3 x 3 cross products per step), equal to the
+/// SVD result to rounding; for det M <= 0, a non-finite M or no convergence, by projectToSO3Svd.
 Mat3 projectToSO3(const Mat3& M);
+
+/// The same projection by SVD: U diag(1, 1, det(U V^T)) V^T with M = U S V^T.
+Mat3 projectToSO3Svd(const Mat3& M);
 
 /// Rotation from Hamilton quaternion (normalised first); and back, with w >= 0.
 Mat3 rotationFromQuaternion(const Quat& q);

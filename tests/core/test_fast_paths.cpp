@@ -1,0 +1,169 @@
+// The fast paths of core against their reference implementations:
+//   (a) grfFromTorques' closed-form 3 x 3 solve against the complete orthogonal decomposition
+//       (grfFromTorquesCod) on random well-conditioned J, and its fallback on singular and
+//       nearly singular J;
+//   (b) legBiasTorquesFromKinematics (rotations from the forward kinematics) against
+//       legBiasTorques (its own trigonometry) on every robot in code;
+//   (c) projectToSO3 (Newton polar iteration) against projectToSO3Svd on near-orthogonal,
+//       far-from-orthogonal, det < 0 and det = 0 matrices.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <random>
+
+#include "proprio/core/leg_kinematics.hpp"
+#include "proprio/core/so3.hpp"
+#include "robots_in_code.hpp"
+
+namespace proprio {
+namespace {
+
+Mat3 randomMat(std::mt19937& rng, double range) {
+  std::uniform_real_distribution<double> u(-range, range);
+  Mat3 M;
+  for (int i = 0; i < 9; ++i) M.data()[i] = u(rng);
+  return M;
+}
+
+double hadamardRatio(const Mat3& J) {
+  return std::abs(J.determinant()) / (J.col(0).norm() * J.col(1).norm() * J.col(2).norm());
+}
+
+TEST(FastPaths, GrfClosedFormMatchesCodOnWellConditionedJ) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> scale(-3.0, 1.0);
+  int fast = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    // Columns of very different lengths, as for a leg's hip, knee and foot joints (0.01 .. 10 m).
+    Mat3 Jm = randomMat(rng, 1.0);
+    for (int c = 0; c < 3; ++c) Jm.col(c) *= std::pow(10.0, scale(rng));
+    if (hadamardRatio(Jm) < kGrfMinHadamardRatio) continue;
+    ++fast;
+    const LegJacobian J = Jm;
+    const Eigen::Vector3d tau = 200.0 * Eigen::Vector3d(randomMat(rng, 1.0).col(0));
+    const Eigen::Vector3d h = 20.0 * Eigen::Vector3d(randomMat(rng, 1.0).col(1));
+    const Vec3 F_fast = grfFromTorques(J, tau, h);
+    const Vec3 F_cod = grfFromTorquesCod(J, tau, h);
+    ASSERT_TRUE(F_fast.allFinite());
+    EXPECT_LE((F_fast - F_cod).norm(), 1e-9 * F_cod.norm()) << "trial " << trial << " ratio " << hadamardRatio(Jm);
+    // And it solves J^T F = -(tau - h).
+    EXPECT_LE((Jm.transpose() * F_fast + (tau - h)).norm(), 1e-9 * (tau - h).norm());
+  }
+  EXPECT_GT(fast, 1500);  // most random J are well conditioned: the closed form was exercised
+}
+
+TEST(FastPaths, GrfFallsBackOnSingularAndNearlySingularJ) {
+  std::mt19937 rng(12);
+  for (int trial = 0; trial < 200; ++trial) {
+    Mat3 Jm = randomMat(rng, 0.5);
+    // Column 2 in the span of columns 0 and 1, plus a perturbation from 0 (exactly singular) to
+    // 1e-5 (Hadamard ratio well below the threshold).
+    const double eps = trial % 2 == 0 ? 0.0 : 1e-5 * (trial % 7);
+    Jm.col(2) = 0.7 * Jm.col(0) - 0.3 * Jm.col(1) + eps * Jm.col(0).cross(Jm.col(1));
+    ASSERT_LT(hadamardRatio(Jm), kGrfMinHadamardRatio);
+    const LegJacobian J = Jm;
+    const Eigen::Vector3d tau(10.0, -20.0, 5.0);
+    const Eigen::Vector3d h(1.0, 2.0, -3.0);
+    const Vec3 F = grfFromTorques(J, tau, h);
+    ASSERT_TRUE(F.allFinite()) << "trial " << trial;
+    EXPECT_EQ(F, grfFromTorquesCod(J, tau, h)) << "trial " << trial;  // the same code path
+  }
+  // A zero column (a joint that cannot move the foot) is singular too.
+  LegJacobian J = Mat3::Identity();
+  J.col(1).setZero();
+  const Vec3 F = grfFromTorques(J, Eigen::Vector3d(1, 2, 3), Eigen::Vector3d::Zero());
+  ASSERT_TRUE(F.allFinite());
+  EXPECT_LT((F - Vec3(-1.0, 0.0, -3.0)).norm(), 1e-12);  // minimum norm: no force along y
+}
+
+TEST(FastPaths, BiasTorquesFromKinematicsMatchLegBiasTorques) {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> u(-1.5, 1.5);
+  for (const auto& robot : {test::planarLeg(), test::biped(), test::hexapod(), test::fixedJointLeg(), test::hyq()}) {
+    const RobotModel m = robot.build();
+    for (const Leg& leg : m.legs()) {
+      for (int trial = 0; trial < 20; ++trial) {
+        LegVector q(leg.dof), qd(leg.dof);
+        for (int i = 0; i < leg.dof; ++i) {
+          q[i] = u(rng);
+          qd[i] = 4.0 * u(rng);
+        }
+        const Vec3 omega_b(u(rng), u(rng), u(rng));
+        const Vec3 g_b = expSO3(Vec3(0.3 * u(rng), 0.3 * u(rng), 0.0)) * Vec3(0, 0, -9.81);
+        LegWorkspace ws_ref, ws_fk;
+        LegVector h_ref(leg.dof), h_fast(leg.dof);
+        legBiasTorques(leg, q, qd, omega_b, g_b, ws_ref, h_ref);
+        legForwardKinematics(leg, q, ws_fk);
+        legBiasTorquesFromKinematics(leg, ws_fk, qd, omega_b, g_b, h_fast);
+        // The same arithmetic on the same rotations: equal to the last bit.
+        EXPECT_EQ(h_fast, h_ref) << leg.name << " trial " << trial;
+        EXPECT_GT(h_ref.norm(), 0.0);
+      }
+    }
+  }
+}
+
+double orthoError(const Mat3& R) { return (R.transpose() * R - Mat3::Identity()).norm(); }
+
+TEST(FastPaths, ProjectToSO3MatchesSvdNearOrthogonal) {
+  std::mt19937 rng(14);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  for (int trial = 0; trial < 1000; ++trial) {
+    const Mat3 R = expSO3(Vec3(u(rng), u(rng), u(rng)));
+    const double size = std::pow(10.0, -1.0 - 0.01 * trial);  // 1e-1 .. 1e-11
+    const Mat3 M = R + size * randomMat(rng, 1.0);
+    const Mat3 P = projectToSO3(M);
+    const Mat3 P_svd = projectToSO3Svd(M);
+    EXPECT_LT((P - P_svd).norm(), 1e-12) << "trial " << trial;
+    EXPECT_LT(orthoError(P), 1e-14);
+    EXPECT_NEAR(P.determinant(), 1.0, 1e-14);
+  }
+  // An exact rotation is returned as itself (to rounding).
+  const Mat3 R = expSO3(Vec3(0.3, -0.2, 0.1));
+  EXPECT_LT((projectToSO3(R) - R).norm(), 1e-15);
+}
+
+TEST(FastPaths, ProjectToSO3MatchesSvdFarFromOrthogonal) {
+  std::mt19937 rng(15);
+  int positive = 0;
+  for (int trial = 0; trial < 1000; ++trial) {
+    // General random matrices (condition numbers up to ~1e4) and strongly scaled rotations.
+    Mat3 M = randomMat(rng, 1.0);
+    if (trial % 2 == 1) M = expSO3(Vec3(M.col(0))) * Vec3(100.0, 1.0, 0.01).asDiagonal() * expSO3(Vec3(M.col(1)));
+    const Eigen::SelfAdjointEigenSolver<Mat3> eig(M.transpose() * M, Eigen::EigenvaluesOnly);
+    if (!(eig.eigenvalues()(0) > 1e-8 * eig.eigenvalues()(2))) continue;  // condition number > 1e4
+    if (M.determinant() > 0.0) ++positive;
+    const Mat3 P = projectToSO3(M);
+    const Mat3 P_svd = projectToSO3Svd(M);
+    EXPECT_LT((P - P_svd).norm(), 1e-12) << "trial " << trial << " det " << M.determinant();
+    EXPECT_LT(orthoError(P), 1e-13);
+    EXPECT_NEAR(P.determinant(), 1.0, 1e-13);
+  }
+  EXPECT_GT(positive, 300);  // the Newton path was exercised (det < 0 goes to the SVD)
+}
+
+TEST(FastPaths, ProjectToSO3HandlesNegativeAndZeroDeterminant) {
+  // A reflection of a rotation: the closest rotation flips the axis of the smallest singular value.
+  const Mat3 R = expSO3(Vec3(0.4, 0.1, -0.7));
+  const Mat3 M = R * Vec3(1.0, 0.9, -0.5).asDiagonal();
+  ASSERT_LT(M.determinant(), 0.0);
+  const Mat3 P = projectToSO3(M);
+  EXPECT_LT((P - R).norm(), 1e-14);
+  EXPECT_NEAR(P.determinant(), 1.0, 1e-14);
+  EXPECT_EQ(P, projectToSO3Svd(M));
+  // det = 0 (rank 2): still a rotation.
+  Mat3 S = R;
+  S.col(2).setZero();
+  const Mat3 PS = projectToSO3(S);
+  EXPECT_LT(orthoError(PS), 1e-14);
+  EXPECT_NEAR(PS.determinant(), 1.0, 1e-14);
+  EXPECT_LT((PS - R).norm(), 1e-14);
+  // -R (det -1): the SVD path, a proper rotation.
+  const Mat3 PN = projectToSO3(-R);
+  EXPECT_NEAR(PN.determinant(), 1.0, 1e-14);
+  EXPECT_LT(orthoError(PN), 1e-14);
+}
+
+}  // namespace
+}  // namespace proprio
