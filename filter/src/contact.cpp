@@ -59,10 +59,9 @@ void ContactDetector::update(double t, const LegVectorRef& q, const LegVectorRef
   for (int i = 0; i < model_->numLegs(); ++i) {
     const Leg& leg = model_->leg(i);
     const auto k = static_cast<std::size_t>(i);
-    const auto q_leg = q.segment(leg.first_joint, leg.dof);
     const auto qd_leg = qd.segment(leg.first_joint, leg.dof);
     LegVector h(leg.dof);
-    legBiasTorques(leg, q_leg, qd_leg, omega_b, g_b, ws_, h);
+    legBiasTorquesFromKinematics(leg, kin->workspace(i), qd_leg, omega_b, g_b, h);
     LegContact& c = legs_[k];
     c.F_b_foot = grfFromTorques(kin->jacobian(i), tau.segment(leg.first_joint, leg.dof), h);
     c.force_norm = c.F_b_foot.norm();

@@ -69,7 +69,11 @@ bool LtvKalmanFilter::updateVelocity(const Vec3& z_w, const Mat3& R_z) {
     return false;
   }
   const Eigen::Matrix<double, 6, 3> PHt = P_.rightCols<3>();
-  const Eigen::Matrix<double, 6, 3> K = llt.solve(PHt.transpose()).transpose();
+  // S^-1 (P H^T)^T column by column: a 3 x 6 right-hand side would go through Eigen's blocked
+  // (GEMM-based) triangular solver, several times slower for this size.
+  Eigen::Matrix<double, 3, 6> SiHP;
+  for (int j = 0; j < 6; ++j) SiHP.col(j) = llt.solve(Vec3(PHt.row(j).transpose()));
+  const Eigen::Matrix<double, 6, 3> K = SiHP.transpose();
   x_ += K * nu;
   // Joseph form: P = (I - K H) P (I - K H)^T + K R K^T.
   Mat6 IKH = Mat6::Identity();

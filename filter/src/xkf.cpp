@@ -116,7 +116,11 @@ bool AttitudeXkf::update(const Vec3& omega_m_b, const Vec3& f_b, double dt, cons
   Mat3 S = HP.leftCols<3>() * Sh.transpose();
   S.diagonal().array() += s_z * s_z;
   const Eigen::LLT<Mat3> llt(S);
-  const Eigen::Matrix<double, 6, 3> K = llt.solve(HP).transpose();
+  // S^-1 H P column by column: a 3 x 6 right-hand side would go through Eigen's blocked
+  // (GEMM-based) triangular solver, several times slower for this size.
+  Eigen::Matrix<double, 3, 6> SiHP;
+  for (int j = 0; j < 6; ++j) SiHP.col(j) = llt.solve(Vec3(HP.col(j)));
+  const Eigen::Matrix<double, 6, 3> K = SiHP.transpose();
   delta += K * nu;
   // The twist about "up" (yaw) is unobservable for both observers: the XKF keeps the NLO's, so
   // that delta stays small and the linearisation about the NLO stays valid (a large unobservable

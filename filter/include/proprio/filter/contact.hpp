@@ -3,7 +3,8 @@
 //   F_b_foot = -(J_b_foot^T(q))^-1 (tau - h(q, qd, omega_b, g_b))      [N], base frame, per leg
 //   alpha    = 1 if |F_b_foot| > epsilon, else 0
 //
-// h is core's legBiasTorques (gravity, Coriolis and centrifugal torques of the leg links with the
+// h is core's legBiasTorques, evaluated on the shared forward kinematics with
+// legBiasTorquesFromKinematics (gravity, Coriolis and centrifugal torques of the leg links with the
 // base rotating at omega_b; g_b = R_w_b^T g_w from the current attitude estimate) and the solve is
 // core's grfFromTorques. Optional hysteresis (two thresholds) and minimum dwell time, both off by
 // default so that the paper's single-threshold detector is reproduced.
@@ -68,7 +69,6 @@ class ContactDetector {
   std::vector<LegContact> legs_;
   std::vector<double> t_switch_;  ///< time of each leg's last state change [s]
   bool started_ = false;
-  LegWorkspace ws_;
   LegKinematicsCache own_kin_;
 };
 
