@@ -75,10 +75,12 @@ bool LtvKalmanFilter::updateVelocity(const Vec3& z_w, const Mat3& R_z) {
   for (int j = 0; j < 6; ++j) SiHP.col(j) = llt.solve(Vec3(PHt.row(j).transpose()));
   const Eigen::Matrix<double, 6, 3> K = SiHP.transpose();
   x_ += K * nu;
-  // Joseph form: P = (I - K H) P (I - K H)^T + K R K^T.
-  Mat6 IKH = Mat6::Identity();
-  IKH.rightCols<3>() -= K;
-  P_ = IKH * P_ * IKH.transpose() + K * R_z * K.transpose();
+  // Joseph form: P = (I - K H) P (I - K H)^T + K R K^T, with K H = [0 K] (H = [0 I]) written
+  // out: A = (I - K H) P = P - K P_v (P_v the bottom rows of P), A (I - K H)^T = A - A_v K^T
+  // (A_v the right columns of A).
+  const Mat6 A = P_ - K * P_.bottomRows<3>();
+  const Eigen::Matrix<double, 6, 3> KR = K * R_z;
+  P_ = A - A.rightCols<3>() * K.transpose() + KR * K.transpose();
   P_ = 0.5 * (P_ + P_.transpose());
   return true;
 }
