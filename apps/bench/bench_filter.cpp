@@ -5,6 +5,7 @@
 #include <benchmark/benchmark.h>
 
 #include <memory>
+#include <vector>
 
 #include "proprio/core/leg_kinematics.hpp"
 #include "proprio/datasets/io.hpp"
@@ -158,6 +159,49 @@ void BM_CoreBiasTorques4Legs(benchmark::State& state) {
 }
 BENCHMARK(BM_CoreBiasTorques4Legs);
 
+// What the filter calls: h on the rotations its forward kinematics already holds.
+void BM_CoreBiasTorquesFromKinematics4Legs(benchmark::State& state) {
+  const Log& log = trotLog();
+  const RobotModel& m = *log.dataset.robot;
+  // Forward kinematics of the first 256 samples, computed outside the timed loop.
+  constexpr std::size_t kSamples = 256;
+  std::vector<std::vector<LegWorkspace>> ws(kSamples, std::vector<LegWorkspace>(m.legs().size()));
+  for (std::size_t k = 0; k < kSamples; ++k)
+    for (std::size_t l = 0; l < m.legs().size(); ++l) {
+      const Leg& leg = m.legs()[l];
+      legForwardKinematics(leg, log.inputs[k].q.segment(leg.first_joint, leg.dof), ws[k][l]);
+    }
+  LegVector h(3);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto& in = log.inputs[k];
+    for (std::size_t l = 0; l < m.legs().size(); ++l) {
+      const Leg& leg = m.legs()[l];
+      legBiasTorquesFromKinematics(leg, ws[k][l], in.qd.segment(leg.first_joint, leg.dof), in.gyro,
+                                   Vec3(0, 0, -kStandardGravity), h);
+      benchmark::DoNotOptimize(h.data());
+    }
+    if (++k == kSamples) k = 0;
+  }
+}
+BENCHMARK(BM_CoreBiasTorquesFromKinematics4Legs);
+
+void BM_CoreGrfFromTorquesCod4Legs(benchmark::State& state) {
+  const Log& log = trotLog();
+  const RobotModel& m = *log.dataset.robot;
+  std::vector<LegJacobian> J;
+  for (const auto& leg : m.legs()) J.push_back(footJacobian(leg, log.inputs[0].q.segment(leg.first_joint, leg.dof)));
+  const LegVector h = LegVector::Zero(3);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto& in = log.inputs[k];
+    for (std::size_t l = 0; l < J.size(); ++l)
+      benchmark::DoNotOptimize(grfFromTorquesCod(J[l], in.tau.segment(m.legs()[l].first_joint, 3), h));
+    if (++k == log.inputs.size()) k = 0;
+  }
+}
+BENCHMARK(BM_CoreGrfFromTorquesCod4Legs);
+
 void BM_CoreGrfFromTorques4Legs(benchmark::State& state) {
   const Log& log = trotLog();
   const RobotModel& m = *log.dataset.robot;
@@ -182,6 +226,15 @@ void BM_CoreProjectToSO3(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_CoreProjectToSO3);
+
+void BM_CoreProjectToSO3Svd(benchmark::State& state) {
+  Mat3 M = expSO3(Vec3(0.3, -0.2, 0.1)) + 1e-3 * Mat3::Ones();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(projectToSO3Svd(M).data());
+    M(0, 1) += 1e-12;
+  }
+}
+BENCHMARK(BM_CoreProjectToSO3Svd);
 
 void BM_LtvKf(benchmark::State& state) {
   filter::LtvKalmanFilter kf(filter::LtvKfOptions{});
