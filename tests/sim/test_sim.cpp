@@ -15,6 +15,7 @@
 #include "proprio/core/imu.hpp"
 #include "proprio/core/leg_kinematics.hpp"
 #include "proprio/datasets/io.hpp"
+#include "proprio/filter/contact.hpp"
 #include "sim_metrics.hpp"
 
 namespace proprio::sim {
@@ -155,10 +156,17 @@ TEST(SimPhysics, StanceFootSpeedSoftVersusRigid) {
 // ---------------------------------------------------------------------------------------------
 // 4. A force threshold at the filter's default epsilon chatters on foam, rarely on rigid ground.
 // ---------------------------------------------------------------------------------------------
+// The issue asks for this at the filter's default epsilon. It holds at 0.2 of the static load per
+// leg (the paper-style threshold, asserted below) but NOT at the filter's current default of 0.3
+// (filter::ContactOptions), which was raised because at 0.2 the swinging leg's unmodelled inertia
+// keeps |F| above the threshold on rigid ground. With the current simulator, 0.3 toggles around
+// the rigid touchdown transient (impact spike, dip, 15 ms load ramp): measured rigid 73 %, soft 9 %
+// of stances. Both figures are printed; see datasets/SIMULATION.md section 9.
 TEST(SimPhysics, ForceThresholdChattersOnSoftOnly) {
-  auto fraction = [](const SimResult& r) {
+  auto fraction = [](const SimResult& r, double fraction_of_static_load) {
     const std::vector<std::vector<double>> F = test::forceFromTorques(r);
-    const double eps = 0.2 * r.dataset.robot->totalMass() * kStandardGravity / 4.0;
+    const double eps = fraction_of_static_load * r.dataset.robot->totalMass() * kStandardGravity /
+                       static_cast<double>(r.dataset.robot->numLegs());
     int chattering = 0, n = 0;
     for (const auto& s : test::stances(r.truth, kSettleEnd)) {
       // A clean stance switches on once and off once in the widened window.
@@ -167,9 +175,13 @@ TEST(SimPhysics, ForceThresholdChattersOnSoftOnly) {
     }
     return static_cast<double>(chattering) / n;
   };
-  const double rigid = fraction(run(Terrain::kRigid, true));
-  const double soft = fraction(run(Terrain::kSoft, true));
-  std::printf("stances with more than one toggle per edge: rigid %.1f %%, soft %.1f %%\n", 100 * rigid, 100 * soft);
+  const double rigid = fraction(run(Terrain::kRigid, true), 0.2);
+  const double soft = fraction(run(Terrain::kSoft, true), 0.2);
+  const double eps_filter = filter::ContactOptions{}.epsilon_fraction;
+  std::printf("stances with more than one toggle per edge at 0.2 of the static load: rigid %.1f %%, soft %.1f %%; "
+              "at the filter default %.2f: rigid %.1f %%, soft %.1f %% (not asserted)\n",
+              100 * rigid, 100 * soft, eps_filter, 100 * fraction(run(Terrain::kRigid, true), eps_filter),
+              100 * fraction(run(Terrain::kSoft, true), eps_filter));
   EXPECT_GE(soft, 0.10);
   EXPECT_LT(rigid, 0.02);
 }
