@@ -104,6 +104,7 @@ RobotConfig parseRobotConfig(const std::filesystem::path& robot_yaml, std::files
   const std::string file = robot_yaml.string();
   const YAML::Node root = yaml::loadFile(robot_yaml);
   if (!root.IsMap()) throw yaml::errorAt(root, file, ErrorKind::kBadValue, "expected a map at the top level");
+  yaml::rejectUnknownKeys(root, {"name", "urdf", "base_link", "legs", "imus", "nominal_stance"}, file, "the robot config");
   RobotConfig cfg;
   const YAML::Node urdf = yaml::require(root, "urdf", file);
   if (urdf_out != nullptr) *urdf_out = robot_yaml.parent_path() / yaml::as<std::string>(urdf, file, "urdf", "a path");
@@ -112,6 +113,7 @@ RobotConfig parseRobotConfig(const std::filesystem::path& robot_yaml, std::files
   if (!legs.IsSequence() || legs.size() == 0)
     throw yaml::errorAt(legs, file, ErrorKind::kBadValue, "'legs': expected a non-empty list");
   for (const auto& l : legs) {
+    yaml::rejectUnknownKeys(l, {"name", "foot_frame", "foot_radius"}, file, "a leg");
     LegConfig lc;
     lc.name = yaml::as<std::string>(yaml::require(l, "name", file), file, "legs.name", "a string");
     lc.foot_frame = yaml::as<std::string>(yaml::require(l, "foot_frame", file), file, "legs.foot_frame", "a link name");
@@ -130,6 +132,7 @@ RobotConfig parseRobotConfig(const std::filesystem::path& robot_yaml, std::files
   if (const YAML::Node imus = root["imus"]) {
     if (!imus.IsSequence()) throw yaml::errorAt(imus, file, ErrorKind::kBadValue, "'imus': expected a list");
     for (const auto& m : imus) {
+      yaml::rejectUnknownKeys(m, {"name", "frame"}, file, "an IMU");
       ImuConfig ic;
       ic.name = yaml::as<std::string>(yaml::require(m, "name", file), file, "imus.name", "a string");
       ic.frame = yaml::as<std::string>(yaml::require(m, "frame", file), file, "imus.frame", "a link name");

@@ -32,6 +32,23 @@ YAML::Node require(const YAML::Node& node, const std::string& key, const std::st
   return child;
 }
 
+void rejectUnknownKeys(const YAML::Node& node, std::initializer_list<const char*> allowed, const std::string& file,
+                       const std::string& where) {
+  if (!node.IsMap()) return;
+  for (const auto& kv : node) {
+    const std::string key = kv.first.Scalar();
+    bool known = false;
+    std::string list;
+    for (const char* a : allowed) {
+      known = known || key == a;
+      list += (list.empty() ? "" : ", ") + std::string(a);
+    }
+    if (!known)
+      throw errorAt(kv.first, file, ErrorKind::kBadValue,
+                    "unknown key '" + key + "' in " + where + " (expected one of: " + list + ")");
+  }
+}
+
 double asFiniteDouble(const YAML::Node& node, const std::string& file, const std::string& what) {
   const double v = as<double>(node, file, what, "a number");
   if (!std::isfinite(v)) throw errorAt(node, file, ErrorKind::kNonFinite, "'" + what + "' must be finite");

@@ -313,6 +313,10 @@ TEST(RobotConfig, ErrorsCarryLineAndColumn) {
        ErrorKind::kNonFinite, 6, 14},
       {"unclosed flow map", "urdf: tiny.urdf\nbase_link: body\nlegs:\n  - {name: arm, foot_frame: toe\n",
        ErrorKind::kBadYaml, 5, 1},
+      {"misspelt leg key", "urdf: tiny.urdf\nbase_link: body\nlegs:\n  - {name: arm, foot_frame: toe, foot_radus: 0.02}\n",
+       ErrorKind::kBadValue, 4, 34},
+      {"unknown top-level key", "urdf: tiny.urdf\nbase_link: body\nlgs: []\nlegs:\n  - {name: arm, foot_frame: toe}\n",
+       ErrorKind::kBadValue, 3, 1},
       {"an indented key after a complete map entry", "urdf: tiny.urdf\nbase_link: body\n  legs: - x\n", ErrorKind::kBadYaml, 3, 7},
   };
   test::TempDir dir;

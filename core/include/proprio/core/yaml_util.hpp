@@ -5,6 +5,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <filesystem>
+#include <initializer_list>
 #include <string>
 
 #include "proprio/core/error.hpp"
@@ -30,6 +31,11 @@ T as(const YAML::Node& node, const std::string& file, const std::string& what, c
     throw errorAt(node, file, ErrorKind::kBadValue, "'" + what + "': expected " + expected);
   }
 }
+
+/// Throws kBadValue at the first key of map `node` that is not in `allowed`
+/// (a misspelt key is an error, not a silent default).
+void rejectUnknownKeys(const YAML::Node& node, std::initializer_list<const char*> allowed, const std::string& file,
+                       const std::string& where);
 
 double asFiniteDouble(const YAML::Node& node, const std::string& file, const std::string& what);
 
