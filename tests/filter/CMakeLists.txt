@@ -10,10 +10,10 @@ proprio_test(NAME test_filter
   DEPS proprio::filter
   TIMEOUT 120)
 
-# Its own binary: it replaces the global operator new to count allocations.
+# Its own binary: the allocation counter (tests/common) interposes malloc / operator new.
 proprio_test(NAME test_filter_alloc
   SOURCES test_filter_alloc.cpp
-  DEPS proprio::filter
+  DEPS proprio::filter proprio_test_alloc_counter
   TIMEOUT 60)
 
 # Against the simulator's ground truth: GRF, leg odometry, attitude and the paper's findings.

@@ -1,28 +1,11 @@
-// ProprioFilter::update allocates nothing on the heap: a counting global operator new (this test
-// binary only) around 2000 updates on a standing robot with all four legs loaded.
+// ProprioFilter::update allocates nothing on the heap: the shared allocation counter
+// (tests/common, which also sees Eigen's mallocs) around 2000 updates on a standing robot with all
+// four legs loaded.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
+#include "alloc_counter.hpp"
 #include "kinematic_motion.hpp"
 #include "proprio/filter/proprio_filter.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}
-
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace proprio::filter {
 namespace {
@@ -59,13 +42,13 @@ TEST(ProprioFilterAlloc, UpdateDoesNotAllocate) {
     in.t = 1e-3 * k;
     ASSERT_TRUE(f.update(in));
   }
-  const long before = g_allocations.load();
+  test::startCountingAllocations();
   for (int k = 10; k < 2010; ++k) {
     in.t = 1e-3 * k;
     qd[k % 12] = 0.01 * (k % 7);  // changing joint rates
     ASSERT_TRUE(f.update(in));
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(test::stopCountingAllocations(), 0);
   EXPECT_EQ(f.legOdometry().numStance(), 4);
   EXPECT_EQ(f.stats().samples, 2010);
 }

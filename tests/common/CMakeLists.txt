@@ -1,0 +1,6 @@
+# Helpers shared by several test binaries.
+# proprio_test_alloc_counter: counts heap allocations (malloc family, or operator new under ASan)
+# between startCountingAllocations() and stopCountingAllocations().
+add_library(proprio_test_alloc_counter STATIC alloc_counter.cpp)
+target_include_directories(proprio_test_alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(proprio_test_alloc_counter PRIVATE proprio_build_flags)
