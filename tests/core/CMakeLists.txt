@@ -7,5 +7,5 @@ proprio_test(NAME test_core
     test_robot_loader.cpp
     test_atomic_output.cpp
     test_fast_paths.cpp
-  DEPS proprio::core
+  DEPS proprio::core proprio_test_helpers
   TIMEOUT 120)

@@ -5,5 +5,5 @@ proprio_test(NAME test_eval
     test_metrics.cpp
     test_report.cpp
     test_render.cpp
-  DEPS proprio::eval
+  DEPS proprio::eval proprio_test_helpers
   TIMEOUT 120)

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "eval_cases.hpp"
+#include "temp_dir.hpp"
 #include "proprio/core/atomic_output.hpp"
 #include "proprio/core/robot_loader.hpp"
 #include "proprio/datasets/io.hpp"
@@ -17,27 +18,6 @@
 #include "proprio/eval/run_folder.hpp"
 
 namespace proprio::test {
-
-class TempDir {
- public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    path_ = std::filesystem::temp_directory_path() /
-            ("proprio_eval_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const std::filesystem::path& path() const { return path_; }
-
- private:
-  std::filesystem::path path_;
-};
 
 inline constexpr double kFixtureT0 = 0.0;
 inline constexpr double kFixtureDuration = 8.0;  ///< [s]: rigid [0, 4), soft [4, 8)
