@@ -47,12 +47,12 @@ GrfCase makeCase(const RobotModel& m, std::mt19937& rng, const std::vector<Vec3>
   return c;
 }
 
-TEST(Contact, DefaultThresholdIsThreeTenthsOfTheStaticLoadPerLeg) {
+TEST(Contact, DefaultThresholdIs035OfTheStaticLoadPerLeg) {
   const RobotModel m = loadShippedRobot("hyq");
   ContactDetector d(m, ContactOptions{}, kStandardGravity);
-  EXPECT_NEAR(d.epsilon(), 0.3 * m.totalMass() * kStandardGravity / 4.0, 1e-12);
-  EXPECT_GT(d.epsilon(), 55.0);  // HyQ: ~ 86 kg -> ~ 63 N
-  EXPECT_LT(d.epsilon(), 70.0);
+  EXPECT_NEAR(d.epsilon(), 0.35 * m.totalMass() * kStandardGravity / 4.0, 1e-12);
+  EXPECT_GT(d.epsilon(), 65.0);  // HyQ: ~ 86 kg -> ~ 74 N, above the 60 N swing-leg residual
+  EXPECT_LT(d.epsilon(), 80.0);
   ContactOptions abs;
   abs.epsilon_n = 75.0;
   EXPECT_DOUBLE_EQ(ContactDetector(m, abs, kStandardGravity).epsilon(), 75.0);

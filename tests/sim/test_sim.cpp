@@ -156,12 +156,8 @@ TEST(SimPhysics, StanceFootSpeedSoftVersusRigid) {
 // ---------------------------------------------------------------------------------------------
 // 4. A force threshold at the filter's default epsilon chatters on foam, rarely on rigid ground.
 // ---------------------------------------------------------------------------------------------
-// The issue asks for this at the filter's default epsilon. It holds at 0.2 of the static load per
-// leg (the paper-style threshold, asserted below) but NOT at the filter's current default of 0.3
-// (filter::ContactOptions), which was raised because at 0.2 the swinging leg's unmodelled inertia
-// keeps |F| above the threshold on rigid ground. With the current simulator, 0.3 toggles around
-// the rigid touchdown transient (impact spike, dip, 15 ms load ramp): measured rigid 73 %, soft 9 %
-// of stances. Both figures are printed; see datasets/SIMULATION.md section 9.
+// Asserted at filter::ContactOptions{}.epsilon_fraction (0.35 of the static load per leg); the
+// paper-style 0.2 is printed for comparison (it lies inside the swinging leg's apparent force).
 TEST(SimPhysics, ForceThresholdChattersOnSoftOnly) {
   auto fraction = [](const SimResult& r, double fraction_of_static_load) {
     const std::vector<std::vector<double>> F = test::forceFromTorques(r);
@@ -175,13 +171,13 @@ TEST(SimPhysics, ForceThresholdChattersOnSoftOnly) {
     }
     return static_cast<double>(chattering) / n;
   };
-  const double rigid = fraction(run(Terrain::kRigid, true), 0.2);
-  const double soft = fraction(run(Terrain::kSoft, true), 0.2);
   const double eps_filter = filter::ContactOptions{}.epsilon_fraction;
-  std::printf("stances with more than one toggle per edge at 0.2 of the static load: rigid %.1f %%, soft %.1f %%; "
-              "at the filter default %.2f: rigid %.1f %%, soft %.1f %% (not asserted)\n",
-              100 * rigid, 100 * soft, eps_filter, 100 * fraction(run(Terrain::kRigid, true), eps_filter),
-              100 * fraction(run(Terrain::kSoft, true), eps_filter));
+  const double rigid = fraction(run(Terrain::kRigid, true), eps_filter);
+  const double soft = fraction(run(Terrain::kSoft, true), eps_filter);
+  std::printf("stances with more than one toggle per edge at the filter default %.2f of the static load: rigid %.1f %%, "
+              "soft %.1f %%; at 0.2 (not asserted): rigid %.1f %%, soft %.1f %%\n",
+              eps_filter, 100 * rigid, 100 * soft, 100 * fraction(run(Terrain::kRigid, true), 0.2),
+              100 * fraction(run(Terrain::kSoft, true), 0.2));
   EXPECT_GE(soft, 0.10);
   EXPECT_LT(rigid, 0.02);
 }

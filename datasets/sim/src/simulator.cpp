@@ -458,6 +458,7 @@ void SimOptions::validate() const {
   positive(friction_coeff, "friction_coeff");
   nonneg(min_normal_force_n, "min_normal_force_n");
   nonneg(touchdown_normal_force_n, "touchdown_normal_force_n");
+  nonneg(touchdown_force_hold_s, "touchdown_force_hold_s");
   if (!(std::isfinite(ground_stiffness_npm) && ground_stiffness_npm >= 1e5)) badOption("ground_stiffness_npm must be >= 1e5 N/m");
   nonneg(ground_damping_nspm, "ground_damping_nspm");
   positive(ground_shear_stiffness_npm, "ground_shear_stiffness_npm");
@@ -774,7 +775,10 @@ SimResult simulate(const SimOptions& o, const std::function<void(double)>& progr
       Eigen::Matrix<double, 6, 3> A;
       A << Mat3::Identity(), skew(s.x - p_w_b);
       Vec3 F = s.share * A.transpose() * y;
-      F.z() = std::max(F.z(), s.loading ? o.touchdown_normal_force_n : o.min_normal_force_n);
+      // The touchdown floor holds while the new foot takes up its load (touchdown_force_hold_s
+      // from its detected contact); afterwards the distribution alone decides.
+      const bool pressing = s.loading && (!s.latched || t - s.t_contact < o.touchdown_force_hold_s);
+      F.z() = std::max(F.z(), pressing ? o.touchdown_normal_force_n : o.min_normal_force_n);
       const double ft = F.head<2>().norm();
       const double lim = o.friction_coeff * F.z();
       if (ft > lim) F.head<2>() *= lim / ft;

@@ -20,8 +20,8 @@ namespace proprio::filter {
 
 struct ContactOptions {
   /// epsilon as a fraction of the static load per leg, m g / n_legs (m = the model's total mass,
-  /// g = |g_w|). Used when epsilon_n <= 0. Default 0.3 (docs/filter.md, "Contact threshold").
-  double epsilon_fraction = 0.3;
+  /// g = |g_w|). Used when epsilon_n <= 0. Default 0.35 (docs/filter.md, "Contact threshold").
+  double epsilon_fraction = 0.35;
   /// Absolute threshold epsilon [N]; overrides epsilon_fraction when > 0.
   double epsilon_n = 0.0;
   /// Hysteresis band [N]: contact turns on above epsilon + h/2 and off below epsilon - h/2.

@@ -93,7 +93,8 @@ struct SimOptions {
   double placement_gain_s = 0.08;  ///< foot placement feedback on the velocity error [s]
   double placement_position_gain = 1.0;  ///< position error -> desired velocity in the placement [1/s]
   double friction_coeff = 0.7;     ///< friction cone used by the controller [-]
-  double touchdown_normal_force_n = 60.0;  ///< smallest commanded normal force, first half of a stance [N]
+  double touchdown_normal_force_n = 120.0;  ///< smallest commanded normal force, first half of a stance [N] (SIMULATION.md §3)
+  double touchdown_force_hold_s = 0.03;  ///< the floor holds this long after the detected contact, within the first half of the stance [s]
   double min_normal_force_n = 0.0;  ///< smallest commanded normal force, second half of a stance (0: an unloaded foot only rests) [N]
 
   // --- rigid ground -----------------------------------------------------------------------
