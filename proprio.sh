@@ -4,6 +4,7 @@
 #   ./proprio.sh demo     the same build, then simulate rigid and soft logs, run every estimator,
 #                         print the comparison table and write figures to out/demo/
 #   ./proprio.sh bench    build and run the benchmarks (speed targets)
+#   ./proprio.sh sweep    accuracy of every estimator over seeds (300 s logs; minutes)
 #   ./proprio.sh build    only install and build
 #   ./proprio.sh deps     only install missing packages
 #   ./proprio.sh <cmd> …  anything else is forwarded to the CLI (build/apps/proprio <cmd> …)
@@ -69,8 +70,12 @@ case "$cmd" in
     build
     shift
     exec "$here/apps/demo.sh" "$BUILD_DIR" "$@" ;;
+  sweep)
+    build
+    shift
+    exec "$here/apps/seed_sweep.sh" "$BUILD_DIR" "$@" ;;
   help|-h|--help)
-    sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//' ;;
+    sed -n '2,10p' "$0" | sed 's/^# \{0,1\}//' ;;
   *)
     [ -x "$BUILD_DIR/apps/proprio" ] || build
     cli "$@" ;;
