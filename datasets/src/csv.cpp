@@ -1,11 +1,19 @@
 #include "proprio/datasets/csv.hpp"
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
+#include <stdexcept>
+#include <thread>
 #include <unordered_set>
 
 namespace proprio::data {
@@ -23,24 +31,104 @@ bool spellsNonFinite(const char* b, const char* e) {
   return s.rfind("nan", 0) == 0 || s.rfind("inf", 0) == 0;
 }
 
+/// Number of '\n' in [b, e). Byte counters over runs of 255 bytes let the compiler vectorize
+/// (std::count's size_t counter does not, and memchr per line costs a call per line).
+std::size_t countNewlines(const char* b, const char* e) {
+  std::size_t n = 0;
+  while (b < e) {
+    const auto len = static_cast<std::size_t>(std::min<std::ptrdiff_t>(e - b, 255));
+    unsigned char c = 0;
+    for (std::size_t i = 0; i < len; ++i) c = static_cast<unsigned char>(c + (b[i] == '\n' ? 1 : 0));
+    n += c;
+    b += len;
+  }
+  return n;
+}
+
 const char* fieldEnd(const char* p, const char* end) {
   while (p < end && *p != ',' && *p != '\n' && *p != '\r') ++p;
   return p;
 }
 
+[[noreturn]] void fail(const std::string& file, ErrorKind kind, std::size_t row, const char* where, const char* line_start,
+                       const std::string& message) {
+  throw InputError(kind, file, static_cast<int>(row) + 2, static_cast<int>(where - line_start) + 1, message);
+}
+
+std::string timeMessage(double v, double t_prev) {
+  std::string msg = "time ";
+  appendShortest(msg, v);
+  msg += v == t_prev ? " repeats the previous row's time" : " goes backwards (previous row: ";
+  if (v != t_prev) {
+    appendShortest(msg, t_prev);
+    msg += ")";
+  }
+  msg += "; expected strictly increasing t";
+  return msg;
+}
+
 }  // namespace
+
+// ------------------------------------------------------------------------------------------------
+// CsvFile
+// ------------------------------------------------------------------------------------------------
+
+struct CsvFile::Mapping {
+  const char* data = nullptr;
+  std::size_t size = 0;
+  Mapping(const char* d, std::size_t n) : data(d), size(n) {}
+  Mapping(const Mapping&) = delete;
+  Mapping& operator=(const Mapping&) = delete;
+  ~Mapping() { ::munmap(const_cast<char*>(data), size); }
+};
+
+/// A block of whole lines parsed by one thread, and what the merge needs from it.
+struct CsvFile::Block {
+  const char* begin = nullptr;
+  const char* end = nullptr;
+  std::size_t row0 = 0;  ///< data row index of the block's first line
+  std::size_t rows = 0;
+  bool have_t_first = false;  ///< the first row's time parsed (and its separator checked)
+  double t_first = 0.0;
+  int t_first_column = 0;  ///< 1-based byte column of that field
+  double t_last = 0.0;
+  std::exception_ptr error;  ///< the block's first error (an InputError, or anything else thrown)
+};
+
+const char* CsvFile::data() const { return map_ ? map_->data : text_.data(); }
+std::size_t CsvFile::size() const { return map_ ? map_->size : text_.size(); }
 
 CsvFile CsvFile::open(const std::filesystem::path& path, std::string display_name) {
   CsvFile f;
   f.name_ = display_name.empty() ? path.string() : std::move(display_name);
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw InputError(ErrorKind::kIo, f.name_, 0, 0, "cannot open file for reading");
-  const std::streamsize size = in.tellg();
-  if (size < 0) throw InputError(ErrorKind::kIo, f.name_, 0, 0, "cannot determine the file size");
-  in.seekg(0);
-  f.text_.resize(static_cast<std::size_t>(size));
-  if (size > 0 && !in.read(f.text_.data(), size))
-    throw InputError(ErrorKind::kIo, f.name_, 0, 0, "read failed");
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw InputError(ErrorKind::kIo, f.name_, 0, 0, "cannot open file for reading");
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    ::close(fd);
+    throw InputError(ErrorKind::kIo, f.name_, 0, 0, "cannot determine the file size");
+  }
+  if (S_ISREG(st.st_mode) && st.st_size > 0) {
+    // Map the page-cache pages (no copy, no zero-filled buffer), all of them at once.
+    const auto n = static_cast<std::size_t>(st.st_size);
+    void* m = ::mmap(nullptr, n, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+    if (m != MAP_FAILED) f.map_ = std::make_shared<const Mapping>(static_cast<const char*>(m), n);
+  }
+  if (!f.map_) {
+    // Not a regular file, empty, or not mappable: read it.
+    char buf[1 << 16];
+    while (true) {
+      const ssize_t got = ::read(fd, buf, sizeof buf);
+      if (got == 0) break;
+      if (got < 0) {
+        if (errno == EINTR) continue;
+        ::close(fd);
+        throw InputError(ErrorKind::kIo, f.name_, 0, 0, "read failed");
+      }
+      f.text_.append(buf, static_cast<std::size_t>(got));
+    }
+  }
+  ::close(fd);
   f.parseHeader();
   return f;
 }
@@ -60,9 +148,9 @@ int CsvFile::columnIndex(std::string_view column) const {
 }
 
 void CsvFile::parseHeader() {
-  const char* const begin = text_.data();
-  const char* const end = begin + text_.size();
-  const char* eol = static_cast<const char*>(std::memchr(begin, '\n', text_.size()));
+  const char* const begin = data();
+  const char* const end = begin + size();
+  const char* eol = static_cast<const char*>(std::memchr(begin, '\n', size()));
   if (!eol) eol = end;
   const char* line_end = eol;
   if (line_end > begin && line_end[-1] == '\r') --line_end;
@@ -86,111 +174,207 @@ void CsvFile::parseHeader() {
   data_begin_ = static_cast<std::size_t>(eol - begin) + (eol < end ? 1 : 0);
 }
 
-void CsvFile::failAt(ErrorKind kind, const char* where, std::size_t row, const std::string& message) const {
-  const std::size_t off = static_cast<std::size_t>(where - text_.data());
-  const std::size_t line_start = row_offset_.empty() ? data_begin_ : row_offset_.back();
-  throw InputError(kind, name_, lineOfRow(row), static_cast<int>(off - line_start) + 1, message);
+std::size_t CsvFile::countLines() const {
+  if (lines_ == static_cast<std::size_t>(-1)) {
+    // Counted per segment, so that the row index of any line start is found by scanning one
+    // segment at most (newlinesBefore).
+    const char* const b = data() + data_begin_;
+    const char* const e = data() + size();
+    const auto bytes = static_cast<std::size_t>(e - b);
+    segment_bytes_ = std::max<std::size_t>(1, (bytes + kSegments - 1) / kSegments);
+    segment_newlines_.clear();
+    std::size_t n = 0;
+    for (const char* p = b; p < e; p += segment_bytes_) {
+      segment_newlines_.push_back(countNewlines(p, p + std::min<std::size_t>(segment_bytes_, static_cast<std::size_t>(e - p))));
+      n += segment_newlines_.back();
+    }
+    if (e > b && e[-1] != '\n') ++n;
+    lines_ = n;
+  }
+  return lines_;
 }
 
-void CsvFile::parseRows(int time_column) {
+std::size_t CsvFile::newlinesBefore(const char* q) const {
+  countLines();
+  const char* const b = data() + data_begin_;
+  const auto seg = static_cast<std::size_t>(q - b) / segment_bytes_;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < seg && i < segment_newlines_.size(); ++i) n += segment_newlines_[i];
+  return n + countNewlines(b + seg * segment_bytes_, q);
+}
+
+void CsvFile::parseRows(int time_column, int threads) {
   const std::size_t ncols = columns_.size();
-  const char* const begin = text_.data();
-  const char* const end = begin + text_.size();
-  const char* p = begin + data_begin_;
-  const std::size_t expected_rows = static_cast<std::size_t>(std::count(p, end, '\n')) + 1;
-  values_.clear();
-  row_offset_.clear();
-  values_.resize(expected_rows * ncols);
-  row_offset_.reserve(expected_rows);
-  double* out = values_.data();
-  double t_prev = 0.0;
-  const char* t_prev_pos = nullptr;
-  std::size_t row = 0;
-  while (p < end) {
-    // A line ending at the start of a row is a blank line (the last row's own line ending has
-    // been consumed already, so a file ending in one newline never gets here).
-    if (*p == '\n' || *p == '\r') {
-      row_offset_.push_back(static_cast<std::size_t>(p - begin));
-      failAt(ErrorKind::kFieldCount, p, row,
-             "empty line: expected " + std::to_string(ncols) + " comma-separated fields");
-    }
-    row_offset_.push_back(static_cast<std::size_t>(p - begin));
-    for (std::size_t c = 0; c < ncols; ++c) {
-      const char* const field = p;
-      double v;
-      const auto res = std::from_chars(p, end, v, std::chars_format::general);
-      if (res.ec != std::errc()) {
-        const char* fe = fieldEnd(field, end);
-        if (fe == field)
-          failAt(ErrorKind::kBadNumber, field, row, "empty field in column '" + columns_[c] + "': expected a number");
-        const std::string text(field, fe);
-        if (res.ec == std::errc::result_out_of_range)
-          failAt(ErrorKind::kBadNumber, field, row, "'" + text + "' in column '" + columns_[c] + "' is out of the range of a double");
-        if (spellsNonFinite(field, fe))
-          failAt(ErrorKind::kNonFinite, field, row, "'" + text + "' in column '" + columns_[c] + "': expected a finite number");
-        failAt(ErrorKind::kBadNumber, field, row, "'" + text + "' in column '" + columns_[c] + "': expected a number");
-      }
-      p = res.ptr;
-      if (!std::isfinite(v))
-        failAt(ErrorKind::kNonFinite, field, row,
-               "'" + std::string(field, p) + "' in column '" + columns_[c] + "': expected a finite number");
-      if (c + 1 < ncols) {
-        if (p < end && *p == ',') {
-          ++p;
-        } else if (isLineEnd(p, end)) {
-          failAt(ErrorKind::kFieldCount, p, row,
-                 "truncated line: " + std::to_string(c + 1) + " of " + std::to_string(ncols) +
-                     " fields, expected a ',' and column '" + columns_[c + 1] + "'");
-        } else {
-          const char* fe = fieldEnd(field, end);
-          failAt(ErrorKind::kBadNumber, field, row,
-                 "'" + std::string(field, fe) + "' in column '" + columns_[c] + "': expected a number");
-        }
-      } else if (!isLineEnd(p, end)) {
-        if (*p == ',')
-          failAt(ErrorKind::kFieldCount, p + 1, row,
-                 "too many fields: expected " + std::to_string(ncols) + " (the header's column count)");
-        const char* fe = fieldEnd(field, end);
-        failAt(ErrorKind::kBadNumber, field, row,
-               "'" + std::string(field, fe) + "' in column '" + columns_[c] + "': expected a number");
-      }
-      if (static_cast<int>(c) == time_column) {
-        if (t_prev_pos && !(v > t_prev)) {
-          std::string msg = "time ";
-          appendShortest(msg, v);
-          msg += v == t_prev ? " repeats the previous row's time" : " goes backwards (previous row: ";
-          if (v != t_prev) {
-            appendShortest(msg, t_prev);
-            msg += ")";
-          }
-          msg += "; expected strictly increasing t";
-          failAt(ErrorKind::kTimeNotIncreasing, field, row, msg);
-        }
-        t_prev = v;
-        t_prev_pos = field;
-      }
-      *out++ = v;
-    }
-    // Skip the line ending.
-    if (p < end && *p == '\r') ++p;
-    if (p < end && *p == '\n') ++p;
-    ++row;
+  const std::size_t n = countLines();
+  values_.assign(n * ncols, 0.0);
+  std::vector<ColumnSink> sinks(ncols);
+  for (std::size_t c = 0; c < ncols; ++c) sinks[c] = {values_.data() + c, ncols};
+  try {
+    parseRowsInto(time_column, sinks, threads);
+  } catch (...) {
+    values_.clear();
+    throw;
   }
-  if (row == 0)
-    throw InputError(ErrorKind::kEmptyFile, name_, 2, 1, "header only: expected at least one data row");
-  rows_ = row;
   values_.resize(rows_ * ncols);
 }
 
+// Parses the lines of [b.begin, b.end) (whole lines; b.end is the file's end or just after a
+// '\n'). The checks, their order and the error positions are those of a single pass over the file;
+// the only thing a block cannot check is its first row's time against the previous block's last,
+// which the merge in parseRowsInto does.
+void CsvFile::parseBlock(Block& b, int time_column, const ColumnSink* sinks) const {
+  try {
+    const std::size_t ncols = columns_.size();
+    const char* p = b.begin;
+    const char* const end = b.end;
+    std::size_t row = b.row0;
+    double t_prev = 0.0;
+    bool have_prev = false;
+    while (p < end) {
+      const char* const line_start = p;
+      // A line ending at the start of a row is a blank line (the previous row's own line ending
+      // has been consumed already, so a file ending in one newline never gets here).
+      if (*p == '\n' || *p == '\r')
+        fail(name_, ErrorKind::kFieldCount, row, p, line_start,
+             "empty line: expected " + std::to_string(ncols) + " comma-separated fields");
+      for (std::size_t c = 0; c < ncols; ++c) {
+        const char* const field = p;
+        double v;
+        const auto res = std::from_chars(p, end, v, std::chars_format::general);
+        if (res.ec != std::errc()) {
+          const char* fe = fieldEnd(field, end);
+          if (fe == field)
+            fail(name_, ErrorKind::kBadNumber, row, field, line_start,
+                 "empty field in column '" + columns_[c] + "': expected a number");
+          const std::string text(field, fe);
+          if (res.ec == std::errc::result_out_of_range)
+            fail(name_, ErrorKind::kBadNumber, row, field, line_start,
+                 "'" + text + "' in column '" + columns_[c] + "' is out of the range of a double");
+          if (spellsNonFinite(field, fe))
+            fail(name_, ErrorKind::kNonFinite, row, field, line_start,
+                 "'" + text + "' in column '" + columns_[c] + "': expected a finite number");
+          fail(name_, ErrorKind::kBadNumber, row, field, line_start,
+               "'" + text + "' in column '" + columns_[c] + "': expected a number");
+        }
+        p = res.ptr;
+        if (!std::isfinite(v))
+          fail(name_, ErrorKind::kNonFinite, row, field, line_start,
+               "'" + std::string(field, p) + "' in column '" + columns_[c] + "': expected a finite number");
+        if (c + 1 < ncols) {
+          if (p < end && *p == ',') {
+            ++p;
+          } else if (isLineEnd(p, end)) {
+            fail(name_, ErrorKind::kFieldCount, row, p, line_start,
+                 "truncated line: " + std::to_string(c + 1) + " of " + std::to_string(ncols) +
+                     " fields, expected a ',' and column '" + columns_[c + 1] + "'");
+          } else {
+            fail(name_, ErrorKind::kBadNumber, row, field, line_start,
+                 "'" + std::string(field, fieldEnd(field, end)) + "' in column '" + columns_[c] + "': expected a number");
+          }
+        } else if (!isLineEnd(p, end)) {
+          if (*p == ',')
+            fail(name_, ErrorKind::kFieldCount, row, p + 1, line_start,
+                 "too many fields: expected " + std::to_string(ncols) + " (the header's column count)");
+          fail(name_, ErrorKind::kBadNumber, row, field, line_start,
+               "'" + std::string(field, fieldEnd(field, end)) + "' in column '" + columns_[c] + "': expected a number");
+        }
+        if (static_cast<int>(c) == time_column) {
+          if (have_prev && !(v > t_prev))
+            fail(name_, ErrorKind::kTimeNotIncreasing, row, field, line_start, timeMessage(v, t_prev));
+          if (!have_prev) {
+            b.have_t_first = true;
+            b.t_first = v;
+            b.t_first_column = static_cast<int>(field - line_start) + 1;
+          }
+          t_prev = v;
+          have_prev = true;
+        }
+        const ColumnSink& s = sinks[c];
+        s.base[row * s.stride] = v;
+      }
+      // Skip the line ending.
+      if (p < end && *p == '\r') ++p;
+      if (p < end && *p == '\n') ++p;
+      ++row;
+    }
+    b.rows = row - b.row0;
+    b.t_last = t_prev;
+  } catch (...) {
+    b.error = std::current_exception();
+  }
+}
+
+void CsvFile::parseRowsInto(int time_column, const std::vector<ColumnSink>& sinks, int threads,
+                            std::size_t min_block_bytes) {
+  if (sinks.size() != columns_.size())
+    throw std::invalid_argument("CsvFile::parseRowsInto: one sink per column expected (" + name_ + ")");
+  rows_ = 0;
+  const char* const begin = data() + data_begin_;
+  const char* const end = data() + size();
+  if (begin == end) throw InputError(ErrorKind::kEmptyFile, name_, 2, 1, "header only: expected at least one data row");
+
+  // Blocks of whole lines of about equal size; each knows the row index of its first line.
+  const auto bytes = static_cast<std::size_t>(end - begin);
+  std::size_t k = static_cast<std::size_t>(std::max(1, threads));
+  k = std::max<std::size_t>(1, std::min(k, bytes / std::max<std::size_t>(1, min_block_bytes)));
+  std::vector<Block> blocks(1);
+  blocks[0].begin = begin;
+  for (std::size_t i = 1; i < k; ++i) {
+    const char* target = begin + bytes * i / k;
+    if (target <= blocks.back().begin) continue;
+    const char* nl = static_cast<const char*>(std::memchr(target, '\n', static_cast<std::size_t>(end - target)));
+    if (!nl || nl + 1 >= end) break;
+    Block nb;
+    nb.begin = nl + 1;
+    nb.row0 = newlinesBefore(nb.begin);
+    blocks.back().end = nb.begin;
+    blocks.push_back(nb);
+  }
+  blocks.back().end = end;
+
+  std::vector<std::thread> workers;
+  for (std::size_t i = 1; i < blocks.size(); ++i) {
+    try {
+      workers.emplace_back([this, &blocks, i, time_column, &sinks] { parseBlock(blocks[i], time_column, sinks.data()); });
+    } catch (const std::system_error&) {
+      parseBlock(blocks[i], time_column, sinks.data());  // no thread to spare: parse it here
+    }
+  }
+  parseBlock(blocks[0], time_column, sinks.data());
+  for (auto& w : workers) w.join();
+
+  // The first error in file order: block by block, the boundary time check before the block's
+  // own errors (a block's first error never precedes its first row's time when that parsed).
+  for (std::size_t i = 0; i < blocks.size(); ++i) {
+    const Block& b = blocks[i];
+    if (i > 0 && time_column >= 0 && b.have_t_first && !(b.t_first > blocks[i - 1].t_last))
+      throw InputError(ErrorKind::kTimeNotIncreasing, name_, lineOfRow(b.row0), b.t_first_column,
+                       timeMessage(b.t_first, blocks[i - 1].t_last));
+    if (b.error) std::rethrow_exception(b.error);
+    rows_ += b.rows;
+  }
+  if (rows_ == 0) throw InputError(ErrorKind::kEmptyFile, name_, 2, 1, "header only: expected at least one data row");
+}
+
+const char* CsvFile::rowStart(std::size_t row) const {
+  const char* p = data() + data_begin_;
+  const char* const end = data() + size();
+  for (std::size_t r = 0; r < row && p < end; ++r) {
+    const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
+    p = nl ? nl + 1 : end;
+  }
+  return p;
+}
+
 InputError CsvFile::errorAt(ErrorKind kind, std::size_t row, int c, const std::string& message) const {
-  const char* const begin = text_.data();
-  const char* const end = begin + text_.size();
-  const char* p = begin + row_offset_.at(row);
+  const char* const end = data() + size();
+  const char* const start = rowStart(row);
+  const char* p = start;
   for (int k = 0; k < c; ++k) {
     p = fieldEnd(p, end);
     if (p < end && *p == ',') ++p;
   }
-  return InputError(kind, name_, lineOfRow(row), static_cast<int>(p - (begin + row_offset_[row])) + 1, message);
+  return InputError(kind, name_, lineOfRow(row), static_cast<int>(p - start) + 1, message);
 }
 
 InputError CsvFile::headerError(ErrorKind kind, int c, const std::string& message) const {
@@ -202,23 +386,214 @@ InputError CsvFile::missingColumn(const std::string& message) const {
 }
 
 // ------------------------------------------------------------------------------------------------
+// Number formatting
+// ------------------------------------------------------------------------------------------------
+
+namespace {
+
+constexpr double kPow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                               1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+constexpr std::uint64_t kPow10u[17] = {1ull,
+                                       10ull,
+                                       100ull,
+                                       1000ull,
+                                       10000ull,
+                                       100000ull,
+                                       1000000ull,
+                                       10000000ull,
+                                       100000000ull,
+                                       1000000000ull,
+                                       10000000000ull,
+                                       100000000000ull,
+                                       1000000000000ull,
+                                       10000000000000ull,
+                                       100000000000000ull,
+                                       1000000000000000ull,
+                                       10000000000000000ull};
+
+/// "00" .. "99".
+constexpr char kDigitPairs[201] =
+    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+    "8081828384858687888990919293949596979899";
+
+/// Writes the decimal digits of x so that they end just before `end`, at least `min_digits` of
+/// them (leading zeros); returns where they begin.
+inline char* digitsBackward(char* end, std::uint64_t x, int min_digits) {
+  char* q = end;
+  while (x >= 100) {
+    q -= 2;
+    std::memcpy(q, kDigitPairs + 2 * (x % 100), 2);
+    x /= 100;
+  }
+  if (x >= 10) {
+    q -= 2;
+    std::memcpy(q, kDigitPairs + 2 * x, 2);
+  } else {
+    *--q = static_cast<char>('0' + x);
+  }
+  while (end - q < min_digits) *--q = '0';
+  return q;
+}
+
+/// Writes exactly n decimal digits of x (leading zeros included).
+inline char* writeDigits(char* p, std::uint64_t x, int n) {
+  char tmp[24];
+  const char* q = digitsBackward(tmp + sizeof tmp, x, n);
+  std::memcpy(p, q, static_cast<std::size_t>(n));
+  return p + n;
+}
+
+/// hi + lo rounded to the nearest integer, ties to even, where hi + lo is exact, 0 <= hi < 2^52
+/// and |lo| <= ulp(hi) / 2 (only the sign of lo matters). Then hi - trunc(hi) - 0.5 is exact for
+/// hi >= 1 and a multiple of ulp(hi), so lo decides only an exact tie of hi itself; for hi < 1
+/// it is inexact but far from 0.
+inline std::uint64_t roundExact(double hi, double lo) {
+  const auto f = static_cast<std::uint64_t>(hi);
+  const double d = (hi - static_cast<double>(f)) - 0.5;
+  const bool up = d > 0.0 || (d == 0.0 && (lo > 0.0 || (lo == 0.0 && (f & 1u) != 0)));
+  return f + (up ? 1u : 0u);
+}
+
+/// a * 10^k (a >= 0, |k| <= 22, result < 2^52) rounded to an integer exactly as printf rounds
+/// the decimal expansion of a (ties to even): the product's rounding error comes from fma.
+inline std::uint64_t roundScaled(double a, int k) {
+  if (k >= 0) {
+    const double p = kPow10[k];
+    const double hi = a * p;
+    return roundExact(hi, std::fma(a, p, -hi));
+  }
+  const double p = kPow10[-k];
+  const double q = a / p;
+  return roundExact(q, std::fma(-q, p, a));  // a - q p exactly: the sign of the remainder
+}
+
+/// formatFixed for a compile-time number of decimals (the divisions become multiplications).
+template <int D>
+char* formatFixedT(char* p, char* last, double v) {
+  const double a = std::fabs(v);
+  if (!(a * kPow10[D] < 1e15)) return std::to_chars(p, last, v).ptr;
+  const std::uint64_t n = roundScaled(a, D);
+  if (n == 0) {
+    *p++ = '0';
+    return p;
+  }
+  if (v < 0.0) *p++ = '-';
+  // All digits of n, at least D + 1 of them; the point goes before the last D, whose trailing
+  // zeros are dropped.
+  char tmp[24];
+  char* const end = tmp + sizeof tmp;
+  const char* q = digitsBackward(end, n, D + 1);
+  const char* const point = end - D;
+  const char* frac_end = end;
+  while (frac_end > point && frac_end[-1] == '0') --frac_end;
+  std::memcpy(p, q, static_cast<std::size_t>(point - q));
+  p += point - q;
+  if (frac_end > point) {
+    *p++ = '.';
+    std::memcpy(p, point, static_cast<std::size_t>(frac_end - point));
+    p += frac_end - point;
+  }
+  return p;
+}
+
+char* formatFixed(char* p, char* last, double v, int decimals) {
+  switch (decimals) {
+    case 0: return formatFixedT<0>(p, last, v);
+    case 1: return formatFixedT<1>(p, last, v);
+    case 2: return formatFixedT<2>(p, last, v);
+    case 3: return formatFixedT<3>(p, last, v);
+    case 4: return formatFixedT<4>(p, last, v);
+    case 5: return formatFixedT<5>(p, last, v);
+    case 6: return formatFixedT<6>(p, last, v);
+    case 7: return formatFixedT<7>(p, last, v);
+    case 8: return formatFixedT<8>(p, last, v);
+    case 9: return formatFixedT<9>(p, last, v);
+    case 10: return formatFixedT<10>(p, last, v);
+    case 11: return formatFixedT<11>(p, last, v);
+    case 12: return formatFixedT<12>(p, last, v);
+    case 13: return formatFixedT<13>(p, last, v);
+    case 14: return formatFixedT<14>(p, last, v);
+    case 15: return formatFixedT<15>(p, last, v);
+    default: throw std::invalid_argument("CsvWriter::fieldFixed: decimals must be 0..15");
+  }
+}
+
+char* formatSignificant(char* p, char* last, double v, int digits) {
+  if (digits < 1 || digits > 15) throw std::invalid_argument("CsvWriter::fieldSignificant: digits must be 1..15");
+  if (v == 0.0) {
+    *p++ = '0';
+    return p;
+  }
+  const double a = std::fabs(v);
+  std::uint64_t bits;
+  std::memcpy(&bits, &a, sizeof bits);
+  const int biased = static_cast<int>(bits >> 52);  // 2^(biased - 1023) <= a (normal numbers)
+  if (biased == 0) return std::to_chars(p, last, v, std::chars_format::general, digits).ptr;  // subnormal
+  // Decimal exponent e with 10^e <= a < 10^(e+1): floor((biased - 1023) log10 2), low by at most
+  // one, then fixed by the digit count of m. (78913 / 2^18 = log10 2 to 6e-7; >> floors.)
+  int e = ((biased - 1023) * 78913) >> 18;
+  std::uint64_t m = 0;
+  bool ok = false;
+  for (int attempt = 0; attempt < 4 && !ok; ++attempt) {
+    const int k = digits - 1 - e;
+    if (k < -22 || k > 22) break;
+    m = roundScaled(a, k);
+    if (m >= kPow10u[digits])
+      ++e;
+    else if (m < kPow10u[digits - 1])
+      --e;
+    else
+      ok = true;
+  }
+  if (!ok) return std::to_chars(p, last, v, std::chars_format::general, digits).ptr;
+  char d[16];
+  writeDigits(d, m, digits);
+  int nd = digits;
+  while (nd > 1 && d[nd - 1] == '0') --nd;
+  if (v < 0.0) *p++ = '-';
+  if (e < -4 || e >= digits) {  // scientific, as %g: d.ddde[+-]XX
+    *p++ = d[0];
+    if (nd > 1) {
+      *p++ = '.';
+      std::memcpy(p, d + 1, static_cast<std::size_t>(nd - 1));
+      p += nd - 1;
+    }
+    *p++ = 'e';
+    *p++ = e < 0 ? '-' : '+';
+    const int ae = e < 0 ? -e : e;
+    if (ae < 10) *p++ = '0';
+    p = std::to_chars(p, last, ae).ptr;
+  } else if (e >= 0) {  // ddd[.ddd]
+    std::memcpy(p, d, static_cast<std::size_t>(e + 1));
+    p += e + 1;
+    if (nd > e + 1) {
+      *p++ = '.';
+      std::memcpy(p, d + e + 1, static_cast<std::size_t>(nd - e - 1));
+      p += nd - e - 1;
+    }
+  } else {  // 0.000ddd
+    *p++ = '0';
+    *p++ = '.';
+    for (int i = 0; i < -e - 1; ++i) *p++ = '0';
+    std::memcpy(p, d, static_cast<std::size_t>(nd));
+    p += nd;
+  }
+  return p;
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------------
+// CsvWriter
+// ------------------------------------------------------------------------------------------------
 
 CsvWriter::CsvWriter(std::string file_name, std::size_t reserve_bytes, char separator)
     : file_(std::move(file_name)), sep_(separator) {
   buf_.resize(std::max<std::size_t>(reserve_bytes, 256));
 }
 
-void CsvWriter::ensure(std::size_t n) {
-  if (buf_.size() - len_ < n) buf_.resize(std::max(buf_.size() * 2, len_ + n));
-}
-
-void CsvWriter::separate() {
-  if (row_started_) {
-    buf_[len_++] = sep_;
-  }
-  row_started_ = true;
-  ++fields_in_row_;
-}
+void CsvWriter::grow(std::size_t n) { buf_.resize(std::max(buf_.size() * 2, len_ + n)); }
 
 void CsvWriter::header(const std::vector<std::string>& columns) {
   for (const auto& c : columns) {
@@ -241,6 +616,22 @@ void CsvWriter::field(double v) {
   if (!std::isfinite(v)) failNonFinite();
   const auto res = std::to_chars(buf_.data() + len_, buf_.data() + buf_.size(), v);
   len_ = static_cast<std::size_t>(res.ptr - buf_.data());
+}
+
+void CsvWriter::fieldFixed(double v, int decimals) {
+  ensure(40);
+  separate();
+  if (!std::isfinite(v)) failNonFinite();
+  char* const p = buf_.data() + len_;
+  len_ = static_cast<std::size_t>(formatFixed(p, p + 40, v, decimals) - buf_.data());
+}
+
+void CsvWriter::fieldSignificant(double v, int digits) {
+  ensure(40);
+  separate();
+  if (!std::isfinite(v)) failNonFinite();
+  char* const p = buf_.data() + len_;
+  len_ = static_cast<std::size_t>(formatSignificant(p, p + 40, v, digits) - buf_.data());
 }
 
 void CsvWriter::field(long long v) {

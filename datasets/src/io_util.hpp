@@ -2,8 +2,10 @@
 #pragma once
 
 #include <array>
+#include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "proprio/core/so3.hpp"
@@ -59,11 +61,49 @@ inline Vec3 vec3At(const CsvFile& csv, std::size_t row, const std::array<int, 3>
 /// Quaternion from columns (w, x, y, z) of a row, normalised; kBadValue at the qw field when far
 /// from unit length.
 Quat quaternionAt(const CsvFile& csv, std::size_t row, const std::array<int, 4>& wxyz);
+/// The same check for a quaternion already read from row `row` (qw in column `qw_column`).
+void checkQuaternion(const CsvFile& csv, std::size_t row, int qw_column, Quat& q);
+
+/// The doubles of a vector of Vec3 / Quat (x, y, z per Vec3; x, y, z, w per Quat, Eigen's
+/// order), for CsvFile::ColumnSink.
+static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Quat) == 4 * sizeof(double));
+inline double* vec3Data(std::vector<Vec3>& v) { return reinterpret_cast<double*>(v.data()); }
+inline double* quatData(std::vector<Quat>& v) { return reinterpret_cast<double*>(v.data()); }
 
 /// The time column as a vector.
 std::vector<double> timeColumn(const CsvFile& csv, int t_col);
 
 /// A row with a flag column: the value must be exactly 0 or 1 (kBadValue otherwise).
 std::uint8_t flagAt(const CsvFile& csv, std::size_t row, int c);
+/// The same check for a value already read from row `row`, column `c`.
+std::uint8_t flagValue(const CsvFile& csv, std::size_t row, int c, double v);
+
+/// A file written piece by piece to a temporary sibling (`<name>.part.<pid>.<n>`) and renamed
+/// to `path` by commit(), so that a long output never sits in memory whole and is still never seen
+/// half-written (the streaming counterpart of core's writeFileAtomic). Destroyed uncommitted, the
+/// temporary is removed. Errors are InputError(kIo) naming `path`.
+class AtomicFileWriter {
+ public:
+  explicit AtomicFileWriter(std::filesystem::path path);
+  ~AtomicFileWriter();
+  AtomicFileWriter(const AtomicFileWriter&) = delete;
+  AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
+
+  void write(std::string_view bytes);
+  /// Writes out the writer's text and clears it once it holds at least `threshold` bytes.
+  void drain(CsvWriter& w, std::size_t threshold) {
+    if (w.sizeBytes() >= threshold) {
+      write(w.str());
+      w.clear();
+    }
+  }
+  /// Writes the rest of `w`, closes and renames into place.
+  void commit(CsvWriter& w);
+
+ private:
+  std::filesystem::path path_;
+  std::filesystem::path tmp_;
+  int fd_ = -1;
+};
 
 }  // namespace proprio::data::detail

@@ -7,7 +7,6 @@
 #include <stdexcept>
 
 #include "io_util.hpp"
-#include "proprio/core/atomic_output.hpp"
 #include "proprio/datasets/csv.hpp"
 
 namespace proprio::data {
@@ -15,6 +14,18 @@ namespace proprio::data {
 namespace {
 
 using Names3 = std::array<std::string, 3>;
+
+/// Output precision (datasets/FORMAT.md, "Output precision"). Time stamps are written exactly
+/// (shortest round trip): they are the input's time stamps and the evaluation matches them.
+constexpr int kMetreDecimals = 9;     ///< positions [m] and velocities [m/s]: 1 nm, 1 nm/s
+constexpr int kQuatDecimals = 12;     ///< quaternion components: 1e-12
+constexpr int kBiasDecimals = 12;     ///< biases [rad/s], [m/s^2]: 1e-12
+constexpr int kVarianceDigits = 7;    ///< covariance diagonals: 7 significant digits
+constexpr int kForceDecimals = 6;     ///< contact force norms [N]: 1 uN
+constexpr int kWeightDecimals = 9;    ///< soft-contact probabilities
+/// Text a writer accumulates before it goes to the file (the buffer is reused).
+constexpr std::size_t kChunkBytes = std::size_t{1} << 20;
+constexpr std::size_t kWriterReserve = kChunkBytes + (std::size_t{1} << 16);
 
 /// Optional Vec3 blocks of trajectory.csv in file order, with their member.
 struct TrajBlock {
@@ -52,10 +63,31 @@ void checkTrajectory(const Trajectory& traj, const std::filesystem::path& path) 
   }
 }
 
-void put(CsvWriter& w, const Vec3& v) {
-  w.field(v.x());
-  w.field(v.y());
-  w.field(v.z());
+void putFixed(CsvWriter& w, const Vec3& v, int decimals) {
+  w.fieldFixed(v.x(), decimals);
+  w.fieldFixed(v.y(), decimals);
+  w.fieldFixed(v.z(), decimals);
+}
+
+void putSignificant(CsvWriter& w, const Vec3& v, int digits) {
+  w.fieldSignificant(v.x(), digits);
+  w.fieldSignificant(v.y(), digits);
+  w.fieldSignificant(v.z(), digits);
+}
+
+/// Blocks 0, 1 of trajectoryOptionalBlocks() are biases, the rest variances.
+void putBlock(CsvWriter& w, std::size_t block, const Vec3& v) {
+  if (block < 2)
+    putFixed(w, v, kBiasDecimals);
+  else
+    putSignificant(w, v, kVarianceDigits);
+}
+
+void putQuatFixed(CsvWriter& w, double a, double b, double c, double d) {
+  w.fieldFixed(a, kQuatDecimals);
+  w.fieldFixed(b, kQuatDecimals);
+  w.fieldFixed(c, kQuatDecimals);
+  w.fieldFixed(d, kQuatDecimals);
 }
 
 std::string fileLabel(const std::filesystem::path& path) { return path.string(); }
@@ -88,43 +120,42 @@ void Trajectory::reserve(std::size_t n, bool with_biases, bool with_covariance) 
 void writeTrajectoryCsv(const Trajectory& traj, const std::filesystem::path& path) {
   checkTrajectory(traj, path);
   std::vector<std::string> cols{"t", "px", "py", "pz", "qw", "qx", "qy", "qz", "vx", "vy", "vz"};
-  std::vector<const std::vector<Vec3>*> extra;
-  for (const auto& b : trajectoryOptionalBlocks()) {
-    if ((traj.*(b.member)).empty()) continue;
-    cols.insert(cols.end(), b.names.begin(), b.names.end());
-    extra.push_back(&(traj.*(b.member)));
+  std::vector<std::pair<std::size_t, const std::vector<Vec3>*>> extra;  // (block index, values)
+  const auto& blocks = trajectoryOptionalBlocks();
+  for (std::size_t b = 0; b < blocks.size(); ++b) {
+    if ((traj.*(blocks[b].member)).empty()) continue;
+    cols.insert(cols.end(), blocks[b].names.begin(), blocks[b].names.end());
+    extra.emplace_back(b, &(traj.*(blocks[b].member)));
   }
-  CsvWriter w(fileLabel(path), traj.size() * cols.size() * 22 + 256);
+  detail::AtomicFileWriter file(path);
+  CsvWriter w(fileLabel(path), kWriterReserve);
   w.header(cols);
   for (std::size_t k = 0; k < traj.size(); ++k) {
     w.field(traj.t[k]);
-    put(w, traj.p_w_b[k]);
+    putFixed(w, traj.p_w_b[k], kMetreDecimals);
     const Quat& q = traj.q_w_b[k];
-    w.field(q.w());
-    w.field(q.x());
-    w.field(q.y());
-    w.field(q.z());
-    put(w, traj.v_w_b[k]);
-    for (const auto* e : extra) put(w, (*e)[k]);
+    putQuatFixed(w, q.w(), q.x(), q.y(), q.z());
+    putFixed(w, traj.v_w_b[k], kMetreDecimals);
+    for (const auto& [b, e] : extra) putBlock(w, b, (*e)[k]);
     w.endRow();
+    file.drain(w, kChunkBytes);
   }
-  writeFileAtomic(path, w.str());
+  file.commit(w);
 }
 
 void writeTrajectoryTum(const Trajectory& traj, const std::filesystem::path& path) {
   checkTrajectory(traj, path);
-  CsvWriter w(fileLabel(path), traj.size() * 8 * 22 + 256, ' ');
+  detail::AtomicFileWriter file(path);
+  CsvWriter w(fileLabel(path), kWriterReserve, ' ');
   for (std::size_t k = 0; k < traj.size(); ++k) {
     w.field(traj.t[k]);
-    put(w, traj.p_w_b[k]);
+    putFixed(w, traj.p_w_b[k], kMetreDecimals);
     const Quat& q = traj.q_w_b[k];
-    w.field(q.x());
-    w.field(q.y());
-    w.field(q.z());
-    w.field(q.w());
+    putQuatFixed(w, q.x(), q.y(), q.z(), q.w());
     w.endRow();
+    file.drain(w, kChunkBytes);
   }
-  writeFileAtomic(path, w.str());
+  file.commit(w);
 }
 
 Trajectory readTrajectoryCsv(const std::filesystem::path& path) {
@@ -188,18 +219,20 @@ void writeContactsCsv(const ContactEstimates& c, const std::filesystem::path& pa
     cols.push_back(f + ".force");
     if (with_weight) cols.push_back(f + ".weight");
   }
-  CsvWriter w(fileLabel(path), n * cols.size() * 20 + 256);
+  detail::AtomicFileWriter file(path);
+  CsvWriter w(fileLabel(path), kWriterReserve);
   w.header(cols);
   for (Eigen::Index k = 0; k < nn; ++k) {
     w.field(c.t[static_cast<std::size_t>(k)]);
     for (Eigen::Index f = 0; f < nf; ++f) {
       w.field(static_cast<long long>(c.alpha(f, k) != 0 ? 1 : 0));
-      w.field(c.force_norm(f, k));
-      if (with_weight) w.field(c.weight(f, k));
+      w.fieldFixed(c.force_norm(f, k), kForceDecimals);
+      if (with_weight) w.fieldFixed(c.weight(f, k), kWeightDecimals);
     }
     w.endRow();
+    file.drain(w, kChunkBytes);
   }
-  writeFileAtomic(path, w.str());
+  file.commit(w);
 }
 
 ContactEstimates readContactsCsv(const std::filesystem::path& path) {
@@ -275,16 +308,18 @@ void writeLegOdometryCsv(const LegOdometryLog& lo, const std::filesystem::path& 
   requireSize(lo.v_b.size(), n, "v_b", path);
   requireSize(lo.v_w.size(), n, "v_w", path);
   requireSize(lo.n_stance.size(), n, "n_stance", path);
-  CsvWriter w(fileLabel(path), n * 8 * 22 + 256);
+  detail::AtomicFileWriter file(path);
+  CsvWriter w(fileLabel(path), kWriterReserve);
   w.header({"t", "vx_b", "vy_b", "vz_b", "vx_w", "vy_w", "vz_w", "n_stance"});
   for (std::size_t k = 0; k < n; ++k) {
     w.field(lo.t[k]);
-    put(w, lo.v_b[k]);
-    put(w, lo.v_w[k]);
+    putFixed(w, lo.v_b[k], kMetreDecimals);
+    putFixed(w, lo.v_w[k], kMetreDecimals);
     w.field(static_cast<long long>(lo.n_stance[k]));
     w.endRow();
+    file.drain(w, kChunkBytes);
   }
-  writeFileAtomic(path, w.str());
+  file.commit(w);
 }
 
 LegOdometryLog readLegOdometryCsv(const std::filesystem::path& path) {

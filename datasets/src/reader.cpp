@@ -1,9 +1,13 @@
 // Strict reader of dataset format v1 (datasets/FORMAT.md).
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <set>
+#include <thread>
+
+#include <sys/resource.h>
 
 #include "io_util.hpp"
 #include "proprio/core/robot_loader.hpp"
@@ -143,27 +147,29 @@ DatasetMeta readMeta(const fs::path& meta_path) {
   return meta;
 }
 
-ImuStream readImu(const fs::path& path) {
+ImuStream readImu(const fs::path& path, int threads) {
   CsvFile csv = CsvFile::open(path);
   HeaderSchema schema(csv);
   const int t = schema.require("t");
   const auto g = schema.requireBlock({"gyro_x", "gyro_y", "gyro_z"});
   const auto a = schema.requireBlock({"acc_x", "acc_y", "acc_z"});
   schema.check("t,gyro_x,gyro_y,gyro_z,acc_x,acc_y,acc_z");
-  csv.parseRows(t);
   ImuStream imu;
-  const std::size_t n = csv.rows();
-  imu.t = timeColumn(csv, t);
+  const std::size_t n = csv.countLines();
+  imu.t.resize(n);
   imu.gyro.resize(n);
   imu.acc.resize(n);
-  for (std::size_t r = 0; r < n; ++r) {
-    imu.gyro[r] = vec3At(csv, r, g);
-    imu.acc[r] = vec3At(csv, r, a);
+  std::vector<CsvFile::ColumnSink> sinks(static_cast<std::size_t>(csv.numColumns()));
+  sinks[static_cast<std::size_t>(t)] = {imu.t.data(), 1};
+  for (std::size_t i = 0; i < 3; ++i) {
+    sinks[static_cast<std::size_t>(g[i])] = {vec3Data(imu.gyro) + i, 3};
+    sinks[static_cast<std::size_t>(a[i])] = {vec3Data(imu.acc) + i, 3};
   }
+  csv.parseRowsInto(t, sinks, threads);
   return imu;
 }
 
-JointStream readJoints(const fs::path& path, const RobotModel& robot) {
+JointStream readJoints(const fs::path& path, const RobotModel& robot, int threads) {
   CsvFile csv = CsvFile::open(path);
   HeaderSchema schema(csv);
   const int t = schema.require("t");
@@ -200,27 +206,27 @@ JointStream readJoints(const fs::path& path, const RobotModel& robot) {
       if (cols[ju][k] < 0)
         throw csv.headerError(ErrorKind::kMissingColumn, first[ju], "joint '" + jn + "' lacks column '" + jn + kSuffix[k] + "'");
   }
-  csv.parseRows(t);
   JointStream js;
-  const auto n = static_cast<Eigen::Index>(csv.rows());
-  js.t = timeColumn(csv, t);
-  js.q.resize(nj, n);
-  js.qd.resize(nj, n);
-  js.tau.resize(nj, n);
-  const auto ncols = static_cast<std::size_t>(csv.numColumns());
-  const double* v = csv.values().data();
-  for (Eigen::Index k = 0; k < n; ++k, v += ncols) {
-    for (int j = 0; j < nj; ++j) {
-      const auto& cj = cols[static_cast<std::size_t>(j)];
-      js.q(j, k) = v[cj[0]];
-      js.qd(j, k) = v[cj[1]];
-      js.tau(j, k) = v[cj[2]];
-    }
+  const std::size_t n = csv.countLines();
+  js.t.resize(n);
+  js.q.resize(nj, static_cast<Eigen::Index>(n));
+  js.qd.resize(nj, static_cast<Eigen::Index>(n));
+  js.tau.resize(nj, static_cast<Eigen::Index>(n));
+  // Column-major nj x n matrices: joint j of sample k at data[j + k * nj].
+  const auto stride = static_cast<std::size_t>(nj);
+  std::vector<CsvFile::ColumnSink> sinks(static_cast<std::size_t>(csv.numColumns()));
+  sinks[static_cast<std::size_t>(t)] = {js.t.data(), 1};
+  for (int j = 0; j < nj; ++j) {
+    const auto& cj = cols[static_cast<std::size_t>(j)];
+    sinks[static_cast<std::size_t>(cj[0])] = {js.q.data() + j, stride};
+    sinks[static_cast<std::size_t>(cj[1])] = {js.qd.data() + j, stride};
+    sinks[static_cast<std::size_t>(cj[2])] = {js.tau.data() + j, stride};
   }
+  csv.parseRowsInto(t, sinks, threads);
   return js;
 }
 
-GroundTruthStream readGroundTruth(const fs::path& path) {
+GroundTruthStream readGroundTruth(const fs::path& path, int threads) {
   CsvFile csv = CsvFile::open(path);
   HeaderSchema schema(csv);
   const int t = schema.require("t");
@@ -228,22 +234,28 @@ GroundTruthStream readGroundTruth(const fs::path& path) {
   const std::array<int, 4> q{schema.require("qw"), schema.require("qx"), schema.require("qy"), schema.require("qz")};
   const auto v = schema.optionalBlock({"vx", "vy", "vz"});
   schema.check("t,px,py,pz,qw,qx,qy,qz and optionally vx,vy,vz");
-  csv.parseRows(t);
   GroundTruthStream gt;
-  const std::size_t n = csv.rows();
-  gt.t = timeColumn(csv, t);
+  const std::size_t n = csv.countLines();
+  gt.t.resize(n);
   gt.p_w_b.resize(n);
   gt.q_w_b.resize(n);
   if (v[0] >= 0) gt.v_w_b.resize(n);
-  for (std::size_t r = 0; r < n; ++r) {
-    gt.p_w_b[r] = vec3At(csv, r, p);
-    gt.q_w_b[r] = quaternionAt(csv, r, q);
-    if (v[0] >= 0) gt.v_w_b[r] = vec3At(csv, r, v);
+  std::vector<CsvFile::ColumnSink> sinks(static_cast<std::size_t>(csv.numColumns()));
+  sinks[static_cast<std::size_t>(t)] = {gt.t.data(), 1};
+  // Eigen stores a quaternion's coefficients as x, y, z, w.
+  double* const qd = quatData(gt.q_w_b);
+  sinks[static_cast<std::size_t>(q[0])] = {qd + 3, 4};
+  for (std::size_t i = 0; i < 3; ++i) {
+    sinks[static_cast<std::size_t>(p[i])] = {vec3Data(gt.p_w_b) + i, 3};
+    sinks[static_cast<std::size_t>(q[i + 1])] = {qd + i, 4};
+    if (v[0] >= 0) sinks[static_cast<std::size_t>(v[i])] = {vec3Data(gt.v_w_b) + i, 3};
   }
+  csv.parseRowsInto(t, sinks, threads);
+  for (std::size_t r = 0; r < n; ++r) checkQuaternion(csv, r, q[0], gt.q_w_b[r]);
   return gt;
 }
 
-ContactStream readContacts(const fs::path& path, const RobotModel& robot) {
+ContactStream readContacts(const fs::path& path, const RobotModel& robot, int threads) {
   CsvFile csv = CsvFile::open(path);
   HeaderSchema schema(csv);
   const int t = schema.require("t");
@@ -278,40 +290,118 @@ ContactStream readContacts(const fs::path& path, const RobotModel& robot) {
       if (cols[lu][k] < 0)
         throw csv.headerError(ErrorKind::kMissingColumn, first[lu], "leg '" + ln + "' lacks column '" + ln + kSuffix[k] + "'");
   }
-  csv.parseRows(t);
   ContactStream cs;
-  const auto n = static_cast<Eigen::Index>(csv.rows());
+  const std::size_t n = csv.countLines();
+  const auto nn = static_cast<Eigen::Index>(n);
   for (const auto& leg : robot.legs()) cs.feet.push_back(leg.name);
-  cs.t = timeColumn(csv, t);
-  cs.contact.resize(nl, n);
-  cs.force_w.resize(3 * nl, n);
-  for (Eigen::Index k = 0; k < n; ++k) {
+  cs.t.resize(n);
+  cs.contact.resize(nl, nn);
+  cs.force_w.resize(3 * nl, nn);
+  // Flags are parsed as numbers and then checked to be 0 or 1.
+  std::vector<double> flags(n * static_cast<std::size_t>(nl));
+  const auto nlu = static_cast<std::size_t>(nl);
+  std::vector<CsvFile::ColumnSink> sinks(static_cast<std::size_t>(csv.numColumns()));
+  sinks[static_cast<std::size_t>(t)] = {cs.t.data(), 1};
+  for (int l = 0; l < nl; ++l) {
+    const auto& cl = cols[static_cast<std::size_t>(l)];
+    sinks[static_cast<std::size_t>(cl[0])] = {flags.data() + l, nlu};
+    for (int i = 0; i < 3; ++i) sinks[static_cast<std::size_t>(cl[static_cast<std::size_t>(i + 1)])] = {cs.force_w.data() + 3 * l + i, 3 * nlu};
+  }
+  csv.parseRowsInto(t, sinks, threads);
+  for (Eigen::Index k = 0; k < nn; ++k) {
     const auto r = static_cast<std::size_t>(k);
-    for (int l = 0; l < nl; ++l) {
-      const auto& cl = cols[static_cast<std::size_t>(l)];
-      cs.contact(l, k) = flagAt(csv, r, cl[0]);
-      for (int i = 0; i < 3; ++i) cs.force_w(3 * l + i, k) = csv.value(r, cl[static_cast<std::size_t>(i + 1)]);
-    }
+    for (int l = 0; l < nl; ++l) cs.contact(l, k) = flagValue(csv, r, cols[static_cast<std::size_t>(l)][0], flags[r * nlu + static_cast<std::size_t>(l)]);
   }
   return cs;
 }
 
 }  // namespace detail
 
-Dataset readDataset(const fs::path& dir) {
+namespace {
+
+int parseThreads(int threads) {
+  if (threads > 0) return threads;
+  return static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 4u));
+}
+
+/// meta.yaml, the robot and the existence of the required files: what comes before the CSVs.
+void readHead(Dataset& ds, const fs::path& dir) {
   if (!fs::is_directory(dir)) throw InputError(ErrorKind::kIo, dir.string(), 0, 0, "not a dataset folder (expected a folder with meta.yaml, imu.csv, joints.csv)");
-  Dataset ds;
   ds.dir = dir;
   ds.meta = detail::readMeta(dir / "meta.yaml");
   ds.robot = loadRobotForMeta(ds.meta, dir);
   if (!ds.meta.robot_config.empty()) ds.meta.robot = ds.robot->name();
   for (const char* f : {"imu.csv", "joints.csv"})
     if (!fs::exists(dir / f)) throw InputError(ErrorKind::kIo, (dir / f).string(), 0, 0, "required file missing");
-  ds.imu = detail::readImu(dir / "imu.csv");
-  ds.joints = detail::readJoints(dir / "joints.csv", *ds.robot);
-  if (fs::exists(dir / "groundtruth.csv")) ds.groundtruth = detail::readGroundTruth(dir / "groundtruth.csv");
-  if (fs::exists(dir / "contacts.csv")) ds.contacts = detail::readContacts(dir / "contacts.csv", *ds.robot);
+}
+
+}  // namespace
+
+Dataset readDataset(const fs::path& dir, int threads) {
+  const int nt = parseThreads(threads);
+  Dataset ds;
+  readHead(ds, dir);
+  ds.imu = detail::readImu(dir / "imu.csv", nt);
+  ds.joints = detail::readJoints(dir / "joints.csv", *ds.robot, nt);
+  if (fs::exists(dir / "groundtruth.csv")) ds.groundtruth = detail::readGroundTruth(dir / "groundtruth.csv", nt);
+  if (fs::exists(dir / "contacts.csv")) ds.contacts = detail::readContacts(dir / "contacts.csv", *ds.robot, nt);
   return ds;
+}
+
+namespace {
+
+/// CPU time (user + system) of the process (RUSAGE_SELF) or of the calling thread [s].
+double cpuSeconds(int who) {
+  rusage u{};
+  ::getrusage(who, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+/// Runs f and appends its wall and CPU time (of the process or of this thread) to `out`.
+template <typename F>
+void timed(std::vector<DatasetLoader::FileTiming>& out, const char* file, int who, F&& f) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = cpuSeconds(who);
+  f();
+  out.push_back({file, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), cpuSeconds(who) - c0});
+}
+
+}  // namespace
+
+DatasetLoader::DatasetLoader(const fs::path& dir, int threads) {
+  const int nt = parseThreads(threads);
+  readHead(ds_, dir);
+  // Nothing else runs in the process meanwhile, so its CPU time is the parse's (all threads).
+  timed(timings_, "imu.csv", RUSAGE_SELF, [&] { ds_.imu = detail::readImu(dir / "imu.csv", nt); });
+  timed(timings_, "joints.csv", RUSAGE_SELF, [&] { ds_.joints = detail::readJoints(dir / "joints.csv", *ds_.robot, nt); });
+  const bool with_gt = fs::exists(dir / "groundtruth.csv");
+  const bool with_contacts = fs::exists(dir / "contacts.csv");
+  if (!with_gt && !with_contacts) return;
+  // One thread for the evaluation streams: the caller's work has the other core(s).
+  eval_ = std::async(std::launch::async, [dir, robot = ds_.robot, with_gt, with_contacts] {
+    EvalStreams e;
+    if (with_gt)
+      timed(e.timings, "groundtruth.csv", RUSAGE_THREAD,
+            [&] { e.groundtruth = detail::readGroundTruth(dir / "groundtruth.csv", 1); });
+    if (with_contacts)
+      timed(e.timings, "contacts.csv", RUSAGE_THREAD, [&] { e.contacts = detail::readContacts(dir / "contacts.csv", *robot, 1); });
+    return e;
+  });
+}
+
+DatasetLoader::~DatasetLoader() {
+  if (eval_.valid()) eval_.wait();
+}
+
+const Dataset& DatasetLoader::finish() {
+  if (eval_.valid()) {
+    EvalStreams e = eval_.get();  // rethrows the first error of groundtruth.csv, then contacts.csv
+    ds_.groundtruth = std::move(e.groundtruth);
+    ds_.contacts = std::move(e.contacts);
+    timings_.insert(timings_.end(), e.timings.begin(), e.timings.end());
+  }
+  return ds_;
 }
 
 std::vector<InputError> validateDataset(const fs::path& dir) {
@@ -334,10 +424,11 @@ std::vector<InputError> validateDataset(const fs::path& dir) {
   if (attempt([&] { meta = detail::readMeta(dir / "meta.yaml"); })) attempt([&] { robot = loadRobotForMeta(meta, dir); });
   for (const char* f : {"imu.csv", "joints.csv"})
     if (!fs::exists(dir / f)) errors.emplace_back(ErrorKind::kIo, (dir / f).string(), 0, 0, "required file missing");
-  if (fs::exists(dir / "imu.csv")) attempt([&] { detail::readImu(dir / "imu.csv"); });
-  if (fs::exists(dir / "joints.csv") && robot) attempt([&] { detail::readJoints(dir / "joints.csv", *robot); });
-  if (fs::exists(dir / "groundtruth.csv")) attempt([&] { detail::readGroundTruth(dir / "groundtruth.csv"); });
-  if (fs::exists(dir / "contacts.csv") && robot) attempt([&] { detail::readContacts(dir / "contacts.csv", *robot); });
+  const int nt = parseThreads(0);
+  if (fs::exists(dir / "imu.csv")) attempt([&] { detail::readImu(dir / "imu.csv", nt); });
+  if (fs::exists(dir / "joints.csv") && robot) attempt([&] { detail::readJoints(dir / "joints.csv", *robot, nt); });
+  if (fs::exists(dir / "groundtruth.csv")) attempt([&] { detail::readGroundTruth(dir / "groundtruth.csv", nt); });
+  if (fs::exists(dir / "contacts.csv") && robot) attempt([&] { detail::readContacts(dir / "contacts.csv", *robot, nt); });
   return errors;
 }
 

@@ -1,5 +1,6 @@
 // Per-file readers of dataset format v1 (private to proprio::datasets; used by readDataset and
-// validateDataset). Each throws InputError at the first problem in its file.
+// validateDataset). Each throws InputError at the first problem in its file; `threads` parse
+// blocks of the file's lines concurrently (the result and the first error do not depend on it).
 #pragma once
 
 #include <filesystem>
@@ -9,9 +10,9 @@
 namespace proprio::data::detail {
 
 DatasetMeta readMeta(const std::filesystem::path& meta_path);
-ImuStream readImu(const std::filesystem::path& path);
-JointStream readJoints(const std::filesystem::path& path, const RobotModel& robot);
-GroundTruthStream readGroundTruth(const std::filesystem::path& path);
-ContactStream readContacts(const std::filesystem::path& path, const RobotModel& robot);
+ImuStream readImu(const std::filesystem::path& path, int threads = 1);
+JointStream readJoints(const std::filesystem::path& path, const RobotModel& robot, int threads = 1);
+GroundTruthStream readGroundTruth(const std::filesystem::path& path, int threads = 1);
+ContactStream readContacts(const std::filesystem::path& path, const RobotModel& robot, int threads = 1);
 
 }  // namespace proprio::data::detail

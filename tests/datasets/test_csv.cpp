@@ -1,10 +1,13 @@
-// The CSV layer on its own: header checks, field errors and their positions, line endings, and
-// the writer's shortest round-trip numbers.
+// The CSV layer on its own: header checks, field errors and their positions, line endings, the
+// parse on several threads (same values, same first error), the writer's shortest round-trip
+// numbers and its rounded forms (fieldFixed, fieldSignificant).
 #include <gtest/gtest.h>
 
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <random>
 
 #include "proprio/core/error.hpp"
@@ -24,6 +27,73 @@ InputError parseError(const std::string& text) {
   }
   ADD_FAILURE() << "no InputError for:\n" << text;
   return InputError(ErrorKind::kIo, "", 0, 0, "none");
+}
+
+/// Parses `text` through parseRowsInto with `threads` threads and blocks of >= `block` bytes:
+/// the values (row-major), or the error.
+struct Parsed {
+  std::vector<double> values;
+  std::optional<InputError> error;
+};
+Parsed parseWith(const std::string& text, int time_column, int threads, std::size_t block) {
+  Parsed out;
+  try {
+    CsvFile f = CsvFile::fromString(text, "x.csv");
+    const auto nc = static_cast<std::size_t>(f.numColumns());
+    out.values.assign(f.countLines() * nc, -7.0);
+    std::vector<CsvFile::ColumnSink> sinks(nc);
+    for (std::size_t c = 0; c < nc; ++c) sinks[c] = {out.values.data() + c, nc};
+    f.parseRowsInto(time_column, sinks, threads, block);
+    EXPECT_EQ(f.rows(), f.countLines());
+  } catch (const InputError& e) {
+    out.error = e;
+  }
+  return out;
+}
+
+void expectSameParse(const Parsed& a, const Parsed& b) {
+  ASSERT_EQ(a.error.has_value(), b.error.has_value()) << (a.error ? a.error->what() : b.error->what());
+  if (a.error) {
+    EXPECT_EQ(a.error->kind(), b.error->kind());
+    EXPECT_EQ(a.error->line(), b.error->line());
+    EXPECT_EQ(a.error->column(), b.error->column());
+    EXPECT_STREQ(a.error->what(), b.error->what());
+  } else {
+    ASSERT_EQ(a.values.size(), b.values.size());
+    EXPECT_EQ(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(double)), 0);
+  }
+}
+
+std::string fixedText(double v, int decimals) {
+  CsvWriter w("f.csv");
+  w.fieldFixed(v, decimals);
+  return std::string(w.str());
+}
+
+std::string significantText(double v, int digits) {
+  CsvWriter w("s.csv");
+  w.fieldSignificant(v, digits);
+  return std::string(w.str());
+}
+
+double parse(const std::string& s) {
+  double v = 0.0;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  EXPECT_TRUE(r.ec == std::errc() && r.ptr == s.data() + s.size()) << s;
+  return v;
+}
+
+/// printf-style reference: to_chars with a precision, trailing zeros of the fraction removed.
+std::string referenceFixed(double v, int decimals) {
+  char buf[400];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
+  std::string s(buf, r.ptr);
+  if (s.find('.') != std::string::npos) {
+    while (s.back() == '0') s.pop_back();
+    if (s.back() == '.') s.pop_back();
+  }
+  if (s == "-0") s = "0";
+  return s;
 }
 
 }  // namespace
@@ -135,5 +205,114 @@ TEST(Csv, WriterRefusesNonFinite) {
     EXPECT_EQ(e.file(), "z.csv");
     EXPECT_EQ(e.line(), 3);
     EXPECT_EQ(e.column(), 3);
+  }
+}
+
+TEST(Csv, ThreadedParseEqualsSingleThreaded) {
+  // Every error case above and valid files, split into blocks at every line: the same values and
+  // the same first error (kind, line, column, message) as one pass.
+  std::vector<std::string> texts = {"t,a,b\n0,1.5,-2\n1,2e-3,7\n2,3,4\n3,5,6\n", "t,a,b\r\n0,1.5,-2\r\n1,2e-3,7\r\n2,1,1",
+                                    "t,a\n0,1\n1,zz\n", "t,a\n0,1\n1,12 \n", "t,a,b\n0,1\n", "t,a,b\n0,1,\n",
+                                    "t,a\n0,1,2\n", "t,a\n0,1\n\n1,2\n", "t,a\n0,1\n\n", "t,a\n0.5,1\n0.25,2\n",
+                                    "t,a\n0.5,1\n0.5,2\n", "t,a\r\n0,1\r\n1,x\r\n", "t,a\n0,1\n1,2\n2,3\n1,4\n",
+                                    "t,a\n0,1\n1,2\n1,x\n", "t,a\n0,1\n1,2\n1,2,3\n", "t,a\n0,1\n1,2\nx,2\n",
+                                    "a,t\n1,0\n2,1\n3,1\n", "a,t\n1,0\n2,1\n3,1,\n", "a,t\n1,0\n2,1\nq,1\n",
+                                    "a,t\n1,0\n2,1\n3,0.5 x\n"};
+  // Random larger files with one defect each.
+  std::mt19937 rng(5);
+  for (int i = 0; i < 60; ++i) {
+    std::string t = "t,a,b,c\n";
+    const int rows = 40;
+    const int bad = static_cast<int>(rng() % rows);
+    const int kind = static_cast<int>(rng() % 6);
+    for (int r = 0; r < rows; ++r) {
+      const double tr = r == bad && kind == 0 ? r - 1.5 : r;
+      t += std::to_string(tr) + "," + std::to_string(rng() % 1000) + "." + std::to_string(rng() % 100);
+      if (r == bad && kind == 1) t += ",x";
+      if (r == bad && kind == 2) t += ",1,2,3";
+      if (r == bad && kind == 3) t += "\n";
+      if (r != bad || kind > 3) t += ",1e-3,-2";
+      if (r == bad && kind == 4) t += " ";
+      t += r + 1 == rows && kind == 5 ? "" : "\n";
+    }
+    texts.push_back(t);
+  }
+  for (const auto& text : texts) {
+    SCOPED_TRACE(text);
+    const int tc = text[0] == 't' ? 0 : 1;
+    const Parsed one = parseWith(text, tc, 1, 1);
+    for (int threads : {2, 3, 4, 7})
+      for (std::size_t block : {std::size_t{1}, std::size_t{5}, std::size_t{13}}) expectSameParse(one, parseWith(text, tc, threads, block));
+  }
+}
+
+TEST(Csv, CountLinesIsTheRowCountOfAValidFile) {
+  for (const std::string text : {"t\n1\n2\n", "t\n1\n2", "t\r\n1\r\n2\r\n", "t\n1"}) {
+    CsvFile f = CsvFile::fromString(text, "x.csv");
+    EXPECT_EQ(f.countLines(), 2u - (text == "t\n1" ? 1u : 0u)) << text;
+    f.parseRows(0);
+    EXPECT_EQ(f.rows(), f.countLines());
+  }
+}
+
+TEST(Csv, FieldFixedRoundsToTheDecimals) {
+  EXPECT_EQ(fixedText(1.25, 9), "1.25");
+  EXPECT_EQ(fixedText(-0.0000123456789, 9), "-0.000012346");
+  EXPECT_EQ(fixedText(-1.2e-12, 9), "0");
+  EXPECT_EQ(fixedText(-0.0, 9), "0");
+  EXPECT_EQ(fixedText(3.0, 12), "3");
+  EXPECT_EQ(fixedText(0.9999999999996, 12), "1");
+  EXPECT_EQ(fixedText(123457.5, 0), "123458");
+  EXPECT_EQ(fixedText(2e7, 9), "2e+07");  // 2e16 units of 1e-9: shortest round trip, exact
+  EXPECT_EQ(fixedText(0.5, 0), "0");  // ties to even, as printf
+  EXPECT_EQ(fixedText(1.5, 0), "2");
+  EXPECT_EQ(fixedText(0.125, 2), "0.12");
+  // The same text as printf's %.<d>f (to_chars fixed with a precision, trailing zeros dropped) on
+  // random values of many scales and on halves; read back within 0.5e-d; rewriting is stable.
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (int d : {0, 3, 6, 9, 12, 15}) {
+    for (int i = 0; i < 4000; ++i) {
+      double v = U(rng) * std::pow(10.0, static_cast<int>(rng() % 14) - 6);
+      if (i % 8 == 0) v = (std::floor(v * std::pow(10.0, d)) + 0.5) / std::pow(10.0, d);  // near or at a half
+      const std::string s = fixedText(v, d);
+      if (std::abs(v) * std::pow(10.0, d) < 1e15) {
+        EXPECT_EQ(s, referenceFixed(v, d)) << v;
+        EXPECT_LE(std::abs(parse(s) - v), 0.5 * std::pow(10.0, -d) + 2.3e-16 * std::abs(v)) << v << " " << s;
+      } else {
+        EXPECT_EQ(parse(s), v) << s;  // shortest round trip
+      }
+      EXPECT_EQ(fixedText(parse(s), d), s) << "rewriting what was read changes " << s;
+    }
+  }
+}
+
+TEST(Csv, FieldSignificantRoundsToTheDigits) {
+  EXPECT_EQ(significantText(0.0, 7), "0");
+  EXPECT_EQ(significantText(1e-6, 7), "1e-06");
+  EXPECT_EQ(significantText(0.010000000000000002, 7), "0.01");
+  EXPECT_EQ(significantText(1.0047370521696705e-06, 7), "1.004737e-06");
+  EXPECT_EQ(significantText(-123456.75, 7), "-123456.8");
+  EXPECT_EQ(significantText(12345678.0, 7), "1.234568e+07");
+  EXPECT_EQ(significantText(9.99999996, 7), "10");
+  EXPECT_EQ(significantText(0.00012345678, 7), "0.0001234568");
+  EXPECT_EQ(significantText(1e-30, 7), "1e-30");  // outside 1e-22..1e22: to_chars' %g
+  EXPECT_EQ(significantText(0.125, 2), "0.12");  // ties to even, as printf
+  // The same text as printf's %.<digits>g (to_chars general with a precision) on random values
+  // over 44 decades and on values with few digits (ties); read back within half a unit of the
+  // last digit; rewriting is stable.
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> U(0.1, 1.0);
+  for (int digits : {1, 6, 7, 9, 15}) {
+    for (int i = 0; i < 4000; ++i) {
+      double v = (rng() % 2 ? -1.0 : 1.0) * U(rng) * std::pow(10.0, static_cast<int>(rng() % 44) - 22);
+      if (i % 8 == 0) v = static_cast<double>(rng() % 100000) * std::pow(2.0, static_cast<int>(rng() % 20) - 10);
+      const std::string s = significantText(v, digits);
+      char buf[64];
+      const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, digits);
+      EXPECT_EQ(s, std::string(buf, r.ptr)) << v;
+      EXPECT_LE(std::abs(parse(s) - v), std::abs(v) * (0.5 * std::pow(10.0, 1 - digits) + 2.3e-16)) << v << " " << s;
+      EXPECT_EQ(significantText(parse(s), digits), s) << "rewriting what was read changes " << s;
+    }
   }
 }

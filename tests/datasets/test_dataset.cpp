@@ -1,6 +1,8 @@
 // Dataset round trips, deterministic output, atomic writes, summary and playback.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <optional>
 
 #include "proprio/core/atomic_output.hpp"
 #include "proprio/core/error.hpp"
@@ -311,4 +313,147 @@ TEST(Playback, NoOverlapGivesNoFrames) {
   SensorFrame f;
   EXPECT_EQ(pb.size(), 0u);
   EXPECT_FALSE(pb.next(f));
+}
+
+namespace {
+
+/// Sets field `index` of 1-based line `line` of a CSV file to `text`.
+void setField(const fs::path& p, std::size_t line, std::size_t index, const std::string& text) {
+  auto lines = splitLines(slurp(p));
+  auto f = splitFields(lines.at(line - 1));
+  f.at(index) = text;
+  lines[line - 1] = joinFields(f);
+  spit(p, joinLines(lines));
+}
+
+/// readDataset's error for `dir`, or nullopt.
+std::optional<InputError> readError(const fs::path& dir, int threads) {
+  try {
+    readDataset(dir, threads);
+  } catch (const InputError& e) {
+    return e;
+  }
+  return std::nullopt;
+}
+
+void expectSameError(const std::optional<InputError>& a, const std::optional<InputError>& b) {
+  ASSERT_TRUE(a.has_value());
+  ASSERT_TRUE(b.has_value());
+  EXPECT_EQ(a->kind(), b->kind());
+  EXPECT_EQ(a->file(), b->file());
+  EXPECT_EQ(a->line(), b->line());
+  EXPECT_EQ(a->column(), b->column());
+  EXPECT_STREQ(a->what(), b->what());
+}
+
+void expectSameDataset(const Dataset& a, const Dataset& b) {
+  expectBitEqual(a.imu.t, b.imu.t);
+  expectBitEqual(a.imu.gyro, b.imu.gyro);
+  expectBitEqual(a.imu.acc, b.imu.acc);
+  expectBitEqual(a.joints.t, b.joints.t);
+  expectBitEqual(a.joints.q, b.joints.q);
+  expectBitEqual(a.joints.qd, b.joints.qd);
+  expectBitEqual(a.joints.tau, b.joints.tau);
+  ASSERT_EQ(a.groundtruth.has_value(), b.groundtruth.has_value());
+  expectBitEqual(a.groundtruth->t, b.groundtruth->t);
+  expectBitEqual(a.groundtruth->p_w_b, b.groundtruth->p_w_b);
+  for (std::size_t k = 0; k < a.groundtruth->size(); ++k)
+    EXPECT_EQ(std::memcmp(a.groundtruth->q_w_b[k].coeffs().data(), b.groundtruth->q_w_b[k].coeffs().data(), 4 * sizeof(double)), 0);
+  ASSERT_EQ(a.contacts.has_value(), b.contacts.has_value());
+  EXPECT_TRUE(a.contacts->contact == b.contacts->contact);
+  expectBitEqual(a.contacts->force_w, b.contacts->force_w);
+}
+
+/// A dataset whose imu.csv and joints.csv exceed the parser's 1 MB blocks (several threads).
+const fs::path& largeDatasetDir() {
+  static const fs::path dir = [] {
+    const fs::path d = tempDir("large");
+    writeDataset(smallDataset(20000, 12000, 9), d);
+    return d;
+  }();
+  return dir;
+}
+
+}  // namespace
+
+TEST(Dataset, ThreadCountChangesNothing) {
+  const fs::path dir = largeDatasetDir();
+  ASSERT_GT(fs::file_size(dir / "joints.csv"), std::uintmax_t{4} << 20);
+  const Dataset one = readDataset(dir, 1);
+  EXPECT_EQ(one.joints.size(), 12000u);
+  for (int threads : {2, 3, 4}) {
+    SCOPED_TRACE(threads);
+    expectSameDataset(one, readDataset(dir, threads));
+  }
+  // The two-step loader gives the same dataset.
+  DatasetLoader loader(dir, 2);
+  EXPECT_FALSE(loader.dataset().groundtruth.has_value());  // not before finish()
+  expectSameDataset(one, loader.finish());
+  EXPECT_EQ(loader.timings().size(), 4u);
+}
+
+TEST(Dataset, ThreadedReadReportsTheSameFirstError) {
+  // Defects at the line where the second of two blocks starts (the boundary's time check), just
+  // before it, and late in the file: every thread count reports what one thread reports.
+  const fs::path good = largeDatasetDir();
+  const std::string text = slurp(good / "joints.csv");
+  const std::size_t data_begin = text.find('\n') + 1;
+  const std::size_t mid = text.find('\n', data_begin + (text.size() - data_begin) / 2) + 1;  // block 2's first line
+  const std::size_t before = text.rfind('\n', mid - 2) + 1;                                 // block 1's last line
+  const auto lineNo = [&](std::size_t off) { return 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(off), '\n'); };
+  struct Edit {
+    std::string name;
+    std::size_t line_start;
+    std::string replace_first_field_by;  // "" = keep
+    bool truncate = false;
+  };
+  const std::string prev_t = text.substr(before, text.find(',', before) - before);
+  const std::vector<Edit> edits = {
+      {"boundary_time_repeat", mid, prev_t},
+      {"boundary_time_back", mid, "0"},
+      {"boundary_bad_number", mid, "x"},
+      {"last_of_block1_truncated", before, "", true},
+      {"late_bad_number", text.rfind('\n', text.size() - 2) + 1, "1e999"},
+  };
+  for (const auto& e : edits) {
+    SCOPED_TRACE(e.name);
+    const fs::path dir = tempDir("threaded_error_" + e.name);
+    fs::create_directories(dir);
+    for (const auto& f : fs::directory_iterator(good)) fs::copy_file(f.path(), dir / f.path().filename());
+    std::string t = text;
+    const std::size_t comma = t.find(',', e.line_start);
+    if (e.truncate)
+      t.erase(comma, t.find('\n', e.line_start) - comma);
+    else
+      t.replace(e.line_start, comma - e.line_start, e.replace_first_field_by);
+    spit(dir / "joints.csv", t);
+    const auto one = readError(dir, 1);
+    ASSERT_TRUE(one.has_value());
+    EXPECT_EQ(one->line(), lineNo(e.line_start)) << one->what();
+    for (int threads : {2, 3, 4}) expectSameError(one, readError(dir, threads));
+  }
+}
+
+TEST(Dataset, LoaderReportsErrorsInReadDatasetOrder) {
+  const fs::path dir = tempDir("loader_errors");
+  writeDataset(smallDataset(), dir);
+  setField(dir / "groundtruth.csv", 3, 1, "x");
+  {
+    DatasetLoader loader(dir);  // the sensor streams are fine
+    EXPECT_EQ(loader.dataset().imu.size(), smallDataset().imu.size());
+    try {
+      loader.finish();
+      ADD_FAILURE() << "no InputError";
+    } catch (const InputError& e) {
+      expectSameError(readError(dir, 1), e);
+    }
+  }
+  setField(dir / "imu.csv", 2, 0, "-");  // now an earlier file is broken too: the constructor says so
+  try {
+    DatasetLoader loader(dir);
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), (dir / "imu.csv").string());
+    expectSameError(readError(dir, 1), e);
+  }
 }

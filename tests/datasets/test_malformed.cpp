@@ -287,6 +287,17 @@ TEST(Malformed, EveryCaseNamesKindFileLineAndColumn) {
       EXPECT_EQ(e.column(), want.column) << e.what();
       EXPECT_FALSE(e.message().empty());
     }
+    // The two-step loader of `proprio run` reports the same error (at construction or finish()).
+    try {
+      DatasetLoader loader(dir);
+      loader.finish();
+      ADD_FAILURE() << "no InputError from DatasetLoader";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.kind(), c.kind) << e.what();
+      EXPECT_EQ(e.file(), want_file) << e.what();
+      EXPECT_EQ(e.line(), want.line) << e.what();
+      EXPECT_EQ(e.column(), want.column) << e.what();
+    }
     const auto errors = validateDataset(dir);
     ASSERT_EQ(errors.size(), 1u);
     EXPECT_EQ(errors[0].kind(), c.kind);

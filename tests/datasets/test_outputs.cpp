@@ -1,5 +1,7 @@
 // Output files: trajectory.csv / .tum, contacts.csv (estimates), legodom.csv. Round trips are
-// bit-identical; the readers are strict.
+// exact for time stamps, flags and counts and within the documented output precision for the
+// rest (datasets/FORMAT.md, "Output precision"), not bit-identical; writing what was read gives
+// the same bytes again. The readers are strict.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -9,6 +11,7 @@
 #include <sstream>
 
 #include "proprio/core/error.hpp"
+#include "proprio/datasets/csv.hpp"
 #include "proprio/datasets/outputs.hpp"
 #include "test_util.hpp"
 
@@ -38,10 +41,6 @@ void spit(const fs::path& p, const std::string& s) {
 
 bool bitEqual(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-void expectBitEqual(const Vec3& a, const Vec3& b) {
-  for (int i = 0; i < 3; ++i) EXPECT_TRUE(bitEqual(a[i], b[i])) << a[i] << " vs " << b[i];
-}
-
 Trajectory randomTrajectory(std::size_t n, bool full, unsigned seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> N(0.0, 1.0);
@@ -69,26 +68,42 @@ Trajectory randomTrajectory(std::size_t n, bool full, unsigned seed) {
   return tr;
 }
 
+// The documented output precision (datasets/FORMAT.md): decimals, or significant digits.
+constexpr double kMetre = 0.5e-9;   // positions, velocities: 9 decimals
+constexpr double kQuat = 0.5e-12;   // quaternion components: 12 decimals
+constexpr double kBias = 0.5e-12;   // biases: 12 decimals
+constexpr double kVarRel = 0.5e-6;  // variances: 7 significant digits
+constexpr double kForce = 0.5e-6;   // contact force norms: 6 decimals
+constexpr double kWeight = 0.5e-9;  // contact weights: 9 decimals
+// Reading the decimal back rounds once more (half an ulp of the value).
+double slack(double v) { return 1.2e-16 * std::abs(v); }
+
+void expectWithin(const Vec3& written, const Vec3& read, double abs_tol, double rel_tol = 0.0) {
+  for (int i = 0; i < 3; ++i)
+    EXPECT_LE(std::abs(read[i] - written[i]), abs_tol + rel_tol * std::abs(written[i]) + slack(written[i]))
+        << written[i] << " read back as " << read[i];
+}
+
 void expectSameTrajectory(const Trajectory& a, const Trajectory& b) {
   ASSERT_EQ(a.size(), b.size());
-  auto same = [](const std::vector<Vec3>& x, const std::vector<Vec3>& y) {
+  auto within = [](const std::vector<Vec3>& x, const std::vector<Vec3>& y, double abs_tol, double rel_tol) {
     ASSERT_EQ(x.size(), y.size());
-    for (std::size_t k = 0; k < x.size(); ++k) expectBitEqual(x[k], y[k]);
+    for (std::size_t k = 0; k < x.size(); ++k) expectWithin(x[k], y[k], abs_tol, rel_tol);
   };
   for (std::size_t k = 0; k < a.size(); ++k) {
-    EXPECT_TRUE(bitEqual(a.t[k], b.t[k]));
-    EXPECT_TRUE(bitEqual(a.q_w_b[k].w(), b.q_w_b[k].w()));
-    expectBitEqual(a.q_w_b[k].vec(), b.q_w_b[k].vec());
+    EXPECT_TRUE(bitEqual(a.t[k], b.t[k]));  // time stamps are exact
+    // Rounded components, then normalised on reading: within the rounding plus the norm's change.
+    EXPECT_LE((a.q_w_b[k].coeffs() - b.q_w_b[k].coeffs()).cwiseAbs().maxCoeff(), 3 * kQuat);
   }
-  same(a.p_w_b, b.p_w_b);
-  same(a.v_w_b, b.v_w_b);
-  same(a.gyro_bias, b.gyro_bias);
-  same(a.acc_bias, b.acc_bias);
-  same(a.var_p, b.var_p);
-  same(a.var_v, b.var_v);
-  same(a.var_theta, b.var_theta);
-  same(a.var_gyro_bias, b.var_gyro_bias);
-  same(a.var_acc_bias, b.var_acc_bias);
+  within(a.p_w_b, b.p_w_b, kMetre, 0.0);
+  within(a.v_w_b, b.v_w_b, kMetre, 0.0);
+  within(a.gyro_bias, b.gyro_bias, kBias, 0.0);
+  within(a.acc_bias, b.acc_bias, kBias, 0.0);
+  within(a.var_p, b.var_p, 0.0, kVarRel);
+  within(a.var_v, b.var_v, 0.0, kVarRel);
+  within(a.var_theta, b.var_theta, 0.0, kVarRel);
+  within(a.var_gyro_bias, b.var_gyro_bias, 0.0, kVarRel);
+  within(a.var_acc_bias, b.var_acc_bias, 0.0, kVarRel);
 }
 
 template <typename F>
@@ -104,7 +119,7 @@ InputError expectInputError(F&& f) {
 
 }  // namespace
 
-TEST(Outputs, TrajectoryRoundTripIsBitIdentical) {
+TEST(Outputs, TrajectoryRoundTripIsWithinTheDocumentedPrecision) {
   const fs::path d = tempDir("traj");
   for (bool full : {false, true}) {
     const Trajectory tr = randomTrajectory(500, full, full ? 7u : 3u);
@@ -112,11 +127,42 @@ TEST(Outputs, TrajectoryRoundTripIsBitIdentical) {
     const Trajectory back = readTrajectoryCsv(d / "trajectory.csv");
     expectSameTrajectory(tr, back);
     EXPECT_EQ(back.estimator, "trajectory");
-    // Writing what was read gives the same bytes.
+    // Writing what was read gives the same numbers, except that the reader normalises each
+    // quaternion, which may move a component by a unit of its last (12th) decimal.
     const std::string first = slurp(d / "trajectory.csv");
     writeTrajectoryCsv(back, d / "trajectory.csv");
-    EXPECT_EQ(first, slurp(d / "trajectory.csv"));
+    CsvFile a = CsvFile::fromString(first, "first");
+    CsvFile b = CsvFile::fromString(slurp(d / "trajectory.csv"), "second");
+    a.parseRows(0);
+    b.parseRows(0);
+    ASSERT_EQ(a.columns(), b.columns());
+    ASSERT_EQ(a.rows(), b.rows());
+    for (int c = 0; c < a.numColumns(); ++c) {
+      const bool quat = a.columns()[static_cast<std::size_t>(c)][0] == 'q';
+      for (std::size_t r = 0; r < a.rows(); ++r) {
+        if (quat)
+          EXPECT_LE(std::abs(a.value(r, c) - b.value(r, c)), 1.0001e-12);
+        else
+          EXPECT_TRUE(bitEqual(a.value(r, c), b.value(r, c))) << a.columns()[static_cast<std::size_t>(c)];
+      }
+    }
   }
+}
+
+TEST(Outputs, TrajectoryFieldsHaveTheDocumentedForm) {
+  const fs::path d = tempDir("traj_form");
+  Trajectory tr;
+  tr.t = {0.001, 2.5};
+  tr.p_w_b = {Vec3(1.0, -0.0000000004, 123.4567890126), Vec3(0.1, 0.2, 0.3)};
+  tr.q_w_b = {Quat(1, 0, 0, 0), Quat(0.5, -0.5, 0.5, -0.5)};
+  tr.v_w_b = {Vec3(0.25, 0, -2), Vec3::Zero()};
+  tr.gyro_bias = {Vec3(1.25e-5, 0, 0), Vec3::Zero()};
+  tr.var_p = {Vec3(1e-6, 0.010000000000000002, 1.0047370521696705e-06), Vec3(2.5e-20, 1e30, 7)};
+  writeTrajectoryCsv(tr, d / "trajectory.csv");
+  EXPECT_EQ(slurp(d / "trajectory.csv"),
+            "t,px,py,pz,qw,qx,qy,qz,vx,vy,vz,bgx,bgy,bgz,var_px,var_py,var_pz\n"
+            "0.001,1,0,123.456789013,1,0,0,0,0.25,0,-2,0.0000125,0,0,1e-06,0.01,1.004737e-06\n"
+            "2.5,0.1,0.2,0.3,0.5,-0.5,0.5,-0.5,0,0,0,0,0,0,2.5e-20,1e+30,7\n");
 }
 
 TEST(Outputs, TrajectoryHeaderListsOnlyPresentBlocks) {
@@ -142,6 +188,13 @@ TEST(Outputs, TumLayout) {
   tr.v_w_b = {Vec3::Zero(), Vec3::Zero()};
   writeTrajectoryTum(tr, d / "trajectory.tum");
   EXPECT_EQ(slurp(d / "trajectory.tum"), "1.5 1 2 3 0 0 0 1\n2 4 5 6 0.5 0.5 0.5 0.5\n");
+  // The same precision as trajectory.csv: the same numbers in both files.
+  tr.t = {1.0 / 3.0, 2.0};
+  tr.p_w_b[0] = Vec3(1.0 / 3.0, -2.0 / 3.0, 1e-10);
+  tr.q_w_b[0] = Quat(std::sqrt(0.5), std::sqrt(0.5), 0, 0);
+  writeTrajectoryTum(tr, d / "trajectory.tum");
+  EXPECT_EQ(slurp(d / "trajectory.tum"),
+            "0.3333333333333333 0.333333333 -0.666666667 0 0.707106781187 0 0 0.707106781187\n2 4 5 6 0.5 0.5 0.5 0.5\n");
 }
 
 TEST(Outputs, ContactsRoundTrip) {
@@ -173,11 +226,15 @@ TEST(Outputs, ContactsRoundTrip) {
     EXPECT_EQ(b.feet, c.feet);
     EXPECT_EQ(b.t, c.t);
     EXPECT_TRUE(b.alpha == c.alpha);
-    EXPECT_TRUE(b.force_norm == c.force_norm);
+    ASSERT_EQ(b.force_norm.size(), c.force_norm.size());
+    EXPECT_LE((b.force_norm - c.force_norm).cwiseAbs().maxCoeff(), kForce + slack(400.0));
     EXPECT_EQ(b.weight.size(), c.weight.size());
     if (with_weight) {
-      EXPECT_TRUE(b.weight == c.weight);
+      EXPECT_LE((b.weight - c.weight).cwiseAbs().maxCoeff(), kWeight + slack(1.0));
     }
+    const std::string first = slurp(d / "contacts.csv");
+    writeContactsCsv(b, d / "contacts.csv");
+    EXPECT_EQ(first, slurp(d / "contacts.csv"));
   }
 }
 
@@ -198,9 +255,12 @@ TEST(Outputs, LegOdometryRoundTrip) {
   EXPECT_EQ(b.n_stance, lo.n_stance);
   ASSERT_EQ(b.v_b.size(), lo.v_b.size());
   for (std::size_t k = 0; k < lo.size(); ++k) {
-    expectBitEqual(b.v_b[k], lo.v_b[k]);
-    expectBitEqual(b.v_w[k], lo.v_w[k]);
+    expectWithin(lo.v_b[k], b.v_b[k], kMetre);
+    expectWithin(lo.v_w[k], b.v_w[k], kMetre);
   }
+  const std::string first = slurp(d / "legodom.csv");
+  writeLegOdometryCsv(b, d / "legodom.csv");
+  EXPECT_EQ(first, slurp(d / "legodom.csv"));
 }
 
 TEST(Outputs, WriterRefusesNonFinite) {

@@ -160,9 +160,11 @@ TEST(Exports, TumAndCsvCarryTheEvaluatedTrajectory) {
     ASSERT_LT(k, tr.size());
     EXPECT_EQ(t, tr.t[k]);
     EXPECT_EQ(Vec3(x, y, z), tr.p_w_b[k]);
-    EXPECT_EQ(qw, tr.q_w_b[k].w());
-    EXPECT_EQ(qx, tr.q_w_b[k].x());
-    EXPECT_EQ(qz, tr.q_w_b[k].z());
+    // The same 12-decimal text in both files; readTrajectoryCsv normalises the quaternion, which
+    // moves a component by at most about 1e-12 (datasets/FORMAT.md, "Output precision").
+    EXPECT_NEAR(qw, tr.q_w_b[k].w(), 1.5e-12);
+    EXPECT_NEAR(qx, tr.q_w_b[k].x(), 1.5e-12);
+    EXPECT_NEAR(qz, tr.q_w_b[k].z(), 1.5e-12);
     ++k;
   }
   EXPECT_EQ(k, tr.size());

@@ -1,11 +1,18 @@
 // Fast strict CSV for proprio's files (datasets/FORMAT.md): one header line, comma separated,
 // `.` decimal point, no quoting, no blank lines, every data field a finite number.
 //
-// CsvFile reads the whole file into memory, splits the header, and then parses every data row
-// with std::from_chars (no iostreams per field) into one row-major array of doubles. Every error
-// is an InputError naming the file, the 1-based line and the 1-based byte column of the offending
-// field and saying what was expected. CsvWriter formats numbers in shortest round-trip form
-// (std::to_chars), so a value read back is bit-identical to the value written.
+// CsvFile maps the whole file into memory (read-only mmap; a plain read where mapping fails),
+// splits the header, and then parses every data row with std::from_chars (no iostreams per field)
+// either into one row-major array of doubles (parseRows) or straight into the caller's storage
+// (parseRowsInto, no intermediate copy), optionally on several threads, each parsing a block of
+// whole lines. Every error is an InputError naming the file, the 1-based line and the 1-based byte
+// column of the offending field and saying what was expected; with several threads the error
+// reported is the same one a single thread reports (the first in file order). CsvWriter formats
+// numbers in shortest round-trip form (std::to_chars), so a value read back is bit-identical to the
+// value written, or, where a file's format says so, rounded to a fixed number of decimals or of
+// significant digits (fieldFixed, fieldSignificant).
+//
+// The mapping assumes the file is not truncated by another process while it is being read.
 //
 // Positions used in errors:
 //   - a bad field: its line and the column of its first character;
@@ -17,6 +24,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -27,8 +35,8 @@ namespace proprio::data {
 
 class CsvFile {
  public:
-  /// Reads `path` whole (kIo when it cannot) and parses the header line (kEmptyFile for an empty
-  /// file, kUnknownColumn for an empty column name, kDuplicateColumn for a repeated one).
+  /// Maps (or reads) `path` whole (kIo when it cannot) and parses the header line (kEmptyFile for
+  /// an empty file, kUnknownColumn for an empty column name, kDuplicateColumn for a repeated one).
   /// `display_name` is the file name used in errors (default: the path as given).
   static CsvFile open(const std::filesystem::path& path, std::string display_name = {});
   /// The same from text in memory.
@@ -42,10 +50,25 @@ class CsvFile {
   /// 1-based byte column of header field c on line 1.
   int headerPosition(int c) const { return header_pos_.at(static_cast<std::size_t>(c)); }
 
-  /// Parses every data row. Each row must have exactly numColumns() fields, each a finite number
-  /// (kBadNumber, kNonFinite, kFieldCount); column `time_column` (if >= 0) must be strictly
-  /// increasing (kTimeNotIncreasing). At least one data row is required (kEmptyFile).
-  void parseRows(int time_column);
+  /// Parses every data row into values(). Each row must have exactly numColumns() fields, each a
+  /// finite number (kBadNumber, kNonFinite, kFieldCount); column `time_column` (if >= 0) must be
+  /// strictly increasing (kTimeNotIncreasing). At least one data row is required (kEmptyFile).
+  /// `threads` > 1 parses blocks of lines concurrently (same values, same first error).
+  void parseRows(int time_column, int threads = 1);
+
+  /// Where parseRowsInto stores column c: data row r at base[r * stride].
+  struct ColumnSink {
+    double* base = nullptr;
+    std::size_t stride = 1;
+  };
+  /// Number of lines after the header: the number of data rows when the file is valid, and the
+  /// number of rows the sinks of parseRowsInto must have room for.
+  std::size_t countLines() const;
+  /// parseRows with the values stored through one sink per column (sinks.size() == numColumns())
+  /// instead of into values(); values() stays empty. Concurrency: up to `threads` threads, each
+  /// on a block of at least `min_block_bytes` of whole lines (the tests make it small).
+  void parseRowsInto(int time_column, const std::vector<ColumnSink>& sinks, int threads = 1,
+                     std::size_t min_block_bytes = std::size_t{1} << 20);
 
   std::size_t rows() const { return rows_; }
   /// Row-major values: row r, column c at values()[r * numColumns() + c].
@@ -54,7 +77,8 @@ class CsvFile {
 
   /// 1-based file line of data row r.
   int lineOfRow(std::size_t row) const { return static_cast<int>(row) + 2; }
-  /// An InputError at data row r, column c (its line and the byte column of the field).
+  /// An InputError at data row r, column c (its line and the byte column of the field; finding the
+  /// line scans the file, which is fine for an error).
   InputError errorAt(ErrorKind kind, std::size_t row, int c, const std::string& message) const;
   /// An InputError at header column c.
   InputError headerError(ErrorKind kind, int c, const std::string& message) const;
@@ -62,23 +86,34 @@ class CsvFile {
   InputError missingColumn(const std::string& message) const;
 
  private:
+  struct Mapping;
+  struct Block;
   CsvFile() = default;
+  const char* data() const;
+  std::size_t size() const;
   void parseHeader();
-  [[noreturn]] void failAt(ErrorKind kind, const char* where, std::size_t row, const std::string& message) const;
+  void parseBlock(Block& b, int time_column, const ColumnSink* sinks) const;
+  const char* rowStart(std::size_t row) const;
+  std::size_t newlinesBefore(const char* q) const;  ///< '\n' in [first data line, q)
 
   std::string name_;
+  std::shared_ptr<const Mapping> map_;  ///< the mapped file, or null: the text is text_
   std::string text_;
-  std::size_t data_begin_ = 0;  ///< offset of the first data line in text_
+  std::size_t data_begin_ = 0;  ///< offset of the first data line
   std::vector<std::string> columns_;
   std::vector<int> header_pos_;
   std::size_t rows_ = 0;
+  mutable std::size_t lines_ = static_cast<std::size_t>(-1);  ///< countLines(), once counted
+  static constexpr std::size_t kSegments = 64;
+  mutable std::size_t segment_bytes_ = 1;
+  mutable std::vector<std::size_t> segment_newlines_;  ///< '\n' per segment of the data lines
   std::vector<double> values_;
-  std::vector<std::size_t> row_offset_;  ///< offset in text_ of each data row's first character
 };
 
-/// Builds CSV text: header(), then fields row by row, then str(). Numbers are written in
-/// shortest round-trip form; a NaN or inf throws InputError(kNonFinite) naming `file_name` and
-/// the line and column it would have been written at (proprio never writes non-finite values).
+/// Builds CSV text: header(), then fields row by row, then str(). field() writes numbers in
+/// shortest round-trip form; fieldFixed() and fieldSignificant() round them. A NaN or inf throws
+/// InputError(kNonFinite) naming `file_name` and the line and column it would have been written at
+/// (proprio never writes non-finite values).
 class CsvWriter {
  public:
   explicit CsvWriter(std::string file_name, std::size_t reserve_bytes = 0, char separator = ',');
@@ -86,6 +121,17 @@ class CsvWriter {
   void header(const std::vector<std::string>& columns);
   void field(double v);
   void field(long long v);
+  /// v rounded to `decimals` (0..15) digits after the point, correctly (as printf's %.<d>f, ties
+  /// to even), trailing zeros and a bare point dropped, no "-0": 1.25 -> "1.25", -1.2e-12 at 9
+  /// decimals -> "0". Absolute error <= 0.5e-decimals. When |v| * 10^decimals >= 1e15 v is written
+  /// in shortest round-trip form instead (exact). Writing a value read back from such a field
+  /// gives the same text again.
+  void fieldFixed(double v, int decimals);
+  /// v rounded to `digits` (1..15) significant digits, the same text as printf's %.<digits>g
+  /// (correctly rounded, ties to even, trailing zeros dropped: "0.00123457", "1.5e-07",
+  /// "12345.7"; 0 -> "0"): relative error <= 0.5e-(digits-1). Writing a value read back from such
+  /// a field gives the same text again.
+  void fieldSignificant(double v, int digits);
   void endRow();
   /// The text so far.
   std::string_view str() const { return {buf_.data(), len_}; }
@@ -96,8 +142,15 @@ class CsvWriter {
   std::size_t sizeBytes() const { return len_; }
 
  private:
-  void ensure(std::size_t n);
-  void separate();
+  void ensure(std::size_t n) {
+    if (buf_.size() - len_ < n) grow(n);
+  }
+  void grow(std::size_t n);
+  void separate() {
+    if (row_started_) buf_[len_++] = sep_;
+    row_started_ = true;
+    ++fields_in_row_;
+  }
   [[noreturn]] void failNonFinite() const;
 
   std::string file_;

@@ -2,7 +2,10 @@
 #pragma once
 
 #include <filesystem>
+#include <future>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "proprio/core/error.hpp"
@@ -14,7 +17,48 @@ namespace proprio::data {
 /// line and column and what was expected (a non-number, NaN or inf, time going backwards or
 /// repeated, a missing, unknown or duplicated column, a truncated line, an empty file, a missing
 /// meta key, an unsupported version, a joint the URDF lacks or a URDF joint without columns, ...).
-Dataset readDataset(const std::filesystem::path& dir);
+/// Each CSV file is parsed on `threads` threads (0: the hardware's, at most 4); the result and the
+/// error reported do not depend on it.
+Dataset readDataset(const std::filesystem::path& dir, int threads = 0);
+
+/// readDataset in two steps, for a caller with work to do on the sensor streams meanwhile (an
+/// estimator): the constructor reads meta.yaml, the robot, imu.csv and joints.csv (each on
+/// `threads` threads, as readDataset) and starts reading groundtruth.csv and contacts.csv, the
+/// evaluation-only streams, on one background thread; finish() waits for them and adds them to
+/// the dataset. The errors are readDataset's and come in its order provided the caller calls
+/// finish() before it reports any error of its own: the constructor throws those of meta.yaml,
+/// the robot, imu.csv and joints.csv, finish() those of groundtruth.csv, then contacts.csv.
+class DatasetLoader {
+ public:
+  explicit DatasetLoader(const std::filesystem::path& dir, int threads = 0);
+  ~DatasetLoader();  ///< waits for the background thread
+  DatasetLoader(const DatasetLoader&) = delete;
+  DatasetLoader& operator=(const DatasetLoader&) = delete;
+
+  /// The dataset; groundtruth and contacts stay empty until finish().
+  const Dataset& dataset() const { return ds_; }
+  /// Waits for the evaluation streams (rethrowing their error) and returns the whole dataset.
+  /// Must not be called while another thread uses dataset().
+  const Dataset& finish();
+  /// Time spent reading each CSV file so far (the background ones once finish()ed): wall and
+  /// CPU (user + system, of every thread that parsed it) [s].
+  struct FileTiming {
+    std::string file;
+    double wall_s = 0.0;
+    double cpu_s = 0.0;
+  };
+  const std::vector<FileTiming>& timings() const { return timings_; }
+
+ private:
+  struct EvalStreams {
+    std::optional<GroundTruthStream> groundtruth;
+    std::optional<ContactStream> contacts;
+    std::vector<FileTiming> timings;
+  };
+  Dataset ds_;
+  std::future<EvalStreams> eval_;
+  std::vector<FileTiming> timings_;
+};
 
 /// Checks every file of a dataset folder independently (meta.yaml, then each CSV) and returns
 /// the first error of each file; empty when readDataset would succeed. For `proprio validate`.
