@@ -5,6 +5,16 @@
 // the dataset has ground truth) and OUT/run.json {"dataset", "estimators", "config", "version"}.
 // Every estimator runs and every folder is staged before anything is committed; a bad input leaves
 // OUT as it was. Other estimators' folders in OUT are never touched; run.json keeps their entries.
+//
+// Pipeline (what runs at the same time): the sensor streams (imu.csv, joints.csv) are parsed on
+// every core; the estimators start as soon as they are in memory while groundtruth.csv and
+// contacts.csv are parsed on a background thread; an estimator's output files are formatted and
+// written each on its own thread while its metrics are computed. Every file's bytes depend only on
+// the data, never on thread timing, and the error reported for a bad input is the one a sequential
+// run reports (the dataset's, in file order, then run.json's, then the estimator's).
+// `--timings` prints the wall time of every stage and the process CPU time.
+#include <sys/resource.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +25,7 @@
 #include <memory>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "commands.hpp"
 #include "estimators.hpp"
@@ -39,7 +50,49 @@ struct RunArgs {
   std::string estimator = "filter";
   std::string out;
   std::string config;
+  bool timings = false;
 };
+
+/// User + system CPU time so far of the process (RUSAGE_SELF) or of the calling thread [s].
+double cpuSeconds(int who = RUSAGE_SELF) {
+  rusage u{};
+  ::getrusage(who, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+/// Runs jobs concurrently (the first on the calling thread), waits for all of them and rethrows
+/// the exception of the first failed job in list order, so that the error does not depend on
+/// timing. Each job's wall and CPU time (of its thread) go to wall[i], cpu[i].
+void runJobs(const std::vector<std::function<void()>>& jobs, std::vector<double>& wall, std::vector<double>& cpu) {
+  using Clock = std::chrono::steady_clock;
+  wall.assign(jobs.size(), 0.0);
+  cpu.assign(jobs.size(), 0.0);
+  std::vector<std::exception_ptr> errors(jobs.size());
+  const auto run_one = [&](std::size_t j) {
+    const auto t0 = Clock::now();
+    const double c0 = cpuSeconds(RUSAGE_THREAD);
+    try {
+      jobs[j]();
+    } catch (...) {
+      errors[j] = std::current_exception();
+    }
+    wall[j] = std::chrono::duration<double>(Clock::now() - t0).count();
+    cpu[j] = cpuSeconds(RUSAGE_THREAD) - c0;
+  };
+  std::vector<std::future<void>> pending;
+  for (std::size_t j = 1; j < jobs.size(); ++j) {
+    try {
+      pending.push_back(std::async(std::launch::async, run_one, j));
+    } catch (const std::system_error&) {
+      run_one(j);  // no thread to spare
+    }
+  }
+  if (!jobs.empty()) run_one(0);
+  for (auto& p : pending) p.wait();
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+}
 
 class ProgressBar {
  public:
@@ -151,22 +204,43 @@ struct Result {
   json used_config;
   json metrics;  // null without ground truth
   double wall_s = 0.0;     // the estimator itself
-  double metrics_s = 0.0;  // evaluateRun
-  double write_s = 0.0;    // staging the output files
+  double metrics_s = 0.0;  // evaluateRun (concurrent with the writing)
+  double write_s = 0.0;    // metrics and output files, start to last
+  double cpu_s = 0.0;      // the estimator's thread
+  std::vector<std::tuple<std::string, double, double>> job_s;  // each output job: wall, CPU
   std::unique_ptr<proprio::StagedDirectory> staged;
 };
 
 void runCommand(const RunArgs& args) {
+  using Clock = std::chrono::steady_clock;
+  const auto t_start = Clock::now();
+  const auto seconds = [](Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); };
   const auto estimators = selectEstimators(args.estimator);
   const YAML::Node config = loadConfig(args.config);
   const fs::path out = args.out;
-  using Clock = std::chrono::steady_clock;
-  const auto seconds = [](Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); };
   const auto t_read = Clock::now();
-  const proprio::data::Dataset dataset = proprio::data::readDataset(args.dataset);
+  proprio::data::DatasetLoader loader(args.dataset);
+  const proprio::data::Dataset& dataset = loader.dataset();
   const double read_s = seconds(t_read);
   const std::string dataset_abs = fs::absolute(args.dataset).lexically_normal().string();
-  json run = readExistingRunJson(out, dataset_abs);
+  // run.json is checked now; its error waits until the dataset's own errors have been seen.
+  json run;
+  std::exception_ptr run_json_error;
+  try {
+    run = readExistingRunJson(out, dataset_abs);
+  } catch (...) {
+    run_json_error = std::current_exception();
+  }
+  bool finished = false;
+  double wait_eval_s = 0.0;
+  const auto finishReading = [&] {
+    if (finished) return;
+    finished = true;
+    const auto t = Clock::now();
+    loader.finish();
+    wait_eval_s = seconds(t);
+    if (run_json_error) std::rethrow_exception(run_json_error);
+  };
   const double log_s =
       dataset.imu.size() > 1 ? dataset.imu.t.back() - dataset.imu.t.front() : 0.0;
 
@@ -177,54 +251,61 @@ void runCommand(const RunArgs& args) {
     const YAML::Node section = config.IsDefined() && config.IsMap() ? config[e.name] : YAML::Node();
     ProgressBar bar(e.name);
     const auto t0 = Clock::now();
-    r.output = e.run(dataset, section, args.config, r.used_config, [&bar](double f) { bar(f); });
+    const double c0 = cpuSeconds(RUSAGE_THREAD);
+    try {
+      // The estimators use the sensor streams only (estimators.hpp); ground truth and contacts
+      // may still be being read.
+      r.output = e.run(dataset, section, args.config, r.used_config, [&bar](double f) { bar(f); });
+    } catch (...) {
+      finishReading();  // an error of the dataset or run.json comes first
+      throw;
+    }
     r.wall_s = seconds(t0);
+    r.cpu_s = cpuSeconds(RUSAGE_THREAD) - c0;
     bar.done();
+    finishReading();
     r.output.trajectory.estimator = e.name;
     if (r.output.trajectory.size() == 0)
       throw InputError(ErrorKind::kEmptyFile, args.dataset, 0, 0, "estimator '" + e.name + "' produced no samples");
-    const auto t_metrics = Clock::now();
-#if PROPRIO_HAVE_EVAL
-    if (dataset.groundtruth)
-      r.metrics = proprio::eval::evaluateRun(dataset, r.output.trajectory,
-                                             r.output.contacts ? &*r.output.contacts : nullptr);
-#endif
-    r.metrics_s = seconds(t_metrics);
-    // Stage the estimator's folder; committed only when every estimator has succeeded.
+    // Stage the estimator's folder; committed only when every estimator has succeeded. The
+    // metrics and the files are independent: computed and written concurrently (the trajectory
+    // is ~60 % of the bytes). An error in any of them propagates (the first in this list order)
+    // and the staged folder is discarded.
     const auto t_write = Clock::now();
     r.staged = std::make_unique<proprio::StagedDirectory>(out / e.name);
     const fs::path& dir = r.staged->path();
-    // The files are independent: format and write them concurrently (the trajectory is ~60 % of
-    // the bytes). An exception in any of them propagates and the staged folder is discarded.
     std::vector<std::function<void()>> jobs;
-    jobs.emplace_back([&] { proprio::data::writeTrajectoryCsv(r.output.trajectory, dir / "trajectory.csv"); });
+    std::vector<std::string> names;
+    names.emplace_back("metrics.json");
     jobs.emplace_back([&] {
-      proprio::data::writeTrajectoryTum(r.output.trajectory, dir / "trajectory.tum");
+      const auto t_metrics = Clock::now();
+#if PROPRIO_HAVE_EVAL
+      if (dataset.groundtruth)
+        r.metrics = proprio::eval::evaluateRun(dataset, r.output.trajectory,
+                                               r.output.contacts ? &*r.output.contacts : nullptr);
+#endif
+      r.metrics_s = seconds(t_metrics);
       if (!r.metrics.is_null()) proprio::writeFileAtomic(dir / "metrics.json", r.metrics.dump(2) + "\n");
     });
-    if (r.output.legodom)
+    names.emplace_back("trajectory.csv");
+    jobs.emplace_back([&] { proprio::data::writeTrajectoryCsv(r.output.trajectory, dir / "trajectory.csv"); });
+    names.emplace_back("trajectory.tum");
+    jobs.emplace_back([&] { proprio::data::writeTrajectoryTum(r.output.trajectory, dir / "trajectory.tum"); });
+    if (r.output.legodom) {
+      names.emplace_back("legodom.csv");
       jobs.emplace_back([&] { proprio::data::writeLegOdometryCsv(*r.output.legodom, dir / "legodom.csv"); });
-    if (r.output.contacts)
+    }
+    if (r.output.contacts) {
+      names.emplace_back("contacts.csv");
       jobs.emplace_back([&] { proprio::data::writeContactsCsv(*r.output.contacts, dir / "contacts.csv"); });
-    std::vector<std::future<void>> pending;
-    for (std::size_t j = 1; j < jobs.size(); ++j) pending.push_back(std::async(std::launch::async, jobs[j]));
-    std::exception_ptr first_error;
-    try {
-      jobs[0]();
-    } catch (...) {
-      first_error = std::current_exception();
     }
-    for (auto& p : pending) {
-      try {
-        p.get();
-      } catch (...) {
-        if (!first_error) first_error = std::current_exception();
-      }
-    }
-    if (first_error) std::rethrow_exception(first_error);
+    std::vector<double> job_wall, job_cpu;
+    runJobs(jobs, job_wall, job_cpu);
+    for (std::size_t j = 0; j < jobs.size(); ++j) r.job_s.emplace_back(names[j], job_wall[j], job_cpu[j]);
     r.write_s = seconds(t_write);
     results.push_back(std::move(r));
   }
+  finishReading();  // (no estimator ran: still report a bad dataset)
 
   // run.json: merge with the entries of estimators run earlier into the same OUT.
   run["dataset"] = dataset_abs;
@@ -240,16 +321,18 @@ void runCommand(const RunArgs& args) {
     run["estimators"][r.estimator.name] = entry;
     run["config"][r.estimator.name] = r.used_config;
   }
+  const auto t_commit = Clock::now();
   for (auto& r : results) r.staged->commit();
   proprio::writeFileAtomic(out / "run.json", run.dump(2) + "\n");
+  const double commit_s = seconds(t_commit);
 
   // One-screen summary.
-  std::printf("proprio run: %s (%s, %.1f s of log, %zu IMU samples; read in %.3f s)\n", dataset_abs.c_str(),
+  std::printf("proprio run: %s (%s, %.1f s of log, %zu IMU samples; sensor streams read in %.3f s)\n", dataset_abs.c_str(),
               dataset.meta.terrain.c_str(), log_s, dataset.imu.size(), read_s);
   for (const auto& r : results) {
     const auto& st = r.output.stats;
     const double rate = r.wall_s > 0.0 ? log_s / r.wall_s : 0.0;
-    std::printf("\n  %-9s %zu samples in %.3f s (%.0fx real time, %.2f us/sample); metrics %.3f s, writing %.3f s\n",
+    std::printf("\n  %-9s %zu samples in %.3f s (%.0fx real time, %.2f us/sample); metrics %.3f s, metrics and writing %.3f s\n",
                 r.estimator.name.c_str(), r.output.trajectory.size(), r.wall_s, rate,
                 1e6 * r.wall_s / static_cast<double>(std::max<std::size_t>(1, r.output.trajectory.size())), r.metrics_s,
                 r.write_s);
@@ -276,6 +359,20 @@ void runCommand(const RunArgs& args) {
     std::printf("            wrote %s/\n", (out / r.estimator.name).string().c_str());
   }
   std::printf("\n  wrote %s\n", (out / "run.json").string().c_str());
+  if (args.timings) {
+    std::printf("\n  timings [s]                             wall     CPU\n");
+    std::printf("    meta, robot, sensor streams         %7.3f\n", read_s);
+    for (const auto& f : loader.timings()) std::printf("      %-33s %7.3f %7.3f\n", f.file.c_str(), f.wall_s, f.cpu_s);
+    std::printf("    wait for ground truth and contacts  %7.3f          (read beside the first estimator)\n", wait_eval_s);
+    for (const auto& r : results) {
+      std::printf("    %-9s estimator                 %7.3f %7.3f\n", r.estimator.name.c_str(), r.wall_s, r.cpu_s);
+      std::printf("    %-9s metrics and files         %7.3f          (concurrent; metrics %.3f)\n", r.estimator.name.c_str(),
+                  r.write_s, r.metrics_s);
+      for (const auto& [file, w, c] : r.job_s) std::printf("      %-33s %7.3f %7.3f\n", file.c_str(), w, c);
+    }
+    std::printf("    commit and run.json                 %7.3f\n", commit_s);
+    std::printf("    total                               %7.3f %7.3f\n", seconds(t_start), cpuSeconds());
+  }
 }
 
 PROPRIO_COMMAND({"run", "Run estimators over a dataset and write their trajectories, contacts and metrics", 40,
@@ -288,6 +385,7 @@ PROPRIO_COMMAND({"run", "Run estimators over a dataset and write their trajector
                    sub.add_option("--out", args->out, "Run folder: OUT/<estimator>/ and OUT/run.json")->required();
                    sub.add_option("--config", args->config,
                                   "Configuration YAML with one section per estimator (see `proprio config --print-defaults`)");
+                   sub.add_flag("--timings", args->timings, "Print the wall time of every stage and the CPU time");
                    sub.callback([args] { runCommand(*args); });
                  }});
 

@@ -37,7 +37,9 @@ struct Estimator {
   int order = 100;  ///< order in `--estimator all`
   /// YAML text of the defaults of this estimator's section (without the section key).
   std::function<std::string()> default_config_yaml;
-  /// Runs over the dataset. `section` is this estimator's YAML section (may be undefined);
+  /// Runs over the dataset's sensor streams (meta, robot, imu, joints): `proprio run` reads
+  /// groundtruth and contacts meanwhile, so they may still be empty here and must not be used.
+  /// `section` is this estimator's YAML section (may be undefined);
   /// `file` names the config file for errors. `used_config` receives the full options used.
   /// `progress(fraction)` may be called often.
   std::function<EstimatorOutput(const data::Dataset& dataset, const YAML::Node& section, const std::string& file,

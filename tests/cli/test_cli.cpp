@@ -49,6 +49,26 @@ class CliTest : public ::testing::Test {
     return out;
   }
 
+  static std::string slurp(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  }
+
+  /// Replaces field `index` of 1-based line `line` of a CSV file by `text`; returns its column.
+  static std::size_t setField(const fs::path& p, int line, std::size_t index, const std::string& text) {
+    std::string t = slurp(p);
+    std::size_t pos = 0;
+    for (int l = 1; l < line; ++l) pos = t.find('\n', pos) + 1;
+    std::size_t b = pos;
+    for (std::size_t i = 0; i < index; ++i) b = t.find(',', b) + 1;
+    const std::size_t e = t.find_first_of(",\n", b);
+    t.replace(b, e - b, text);
+    std::ofstream(p, std::ios::binary | std::ios::trunc) << t;
+    return b - pos + 1;
+  }
+
   static std::size_t entries(const fs::path& p) {
     std::size_t n = 0;
     for ([[maybe_unused]] const auto& e : fs::directory_iterator(p)) ++n;
@@ -144,6 +164,68 @@ TEST_F(CliTest, RunFilterWritesEveryFileAndMetrics) {
   for (const char* f : {"trajectory.csv", "trajectory.tum", "legodom.csv", "contacts.csv", "metrics.json"})
     EXPECT_TRUE(fs::exists(out / "filter" / f)) << f;
   EXPECT_TRUE(fs::exists(out / "run.json"));
+}
+
+TEST_F(CliTest, RunOnBadEvaluationStreamsWritesNothing) {
+  // groundtruth.csv and contacts.csv are read while the estimator runs: their errors still give
+  // file:line:column, exit code 2 and no output (nor temporaries).
+  for (const char* file : {"groundtruth.csv", "contacts.csv"}) {
+    SCOPED_TRACE(file);
+    const fs::path ds = simulated(std::string("ds_") + file);
+    const std::size_t column = setField(ds / file, 4, 2, "1e999");
+    const fs::path out = dir_ / (std::string("run_") + file);
+    const Result r = runCli("run --dataset " + ds.string() + " --estimator filter --out " + out.string());
+    EXPECT_EQ(r.code, 2) << r.output;
+    const std::string where = std::string(file) + ":4:" + std::to_string(column) + ": error [bad-number]";
+    EXPECT_NE(r.output.find(where), std::string::npos) << "expected '" << where << "' in:\n" << r.output;
+    EXPECT_FALSE(fs::exists(out)) << "a failed run left " << out;
+    fs::remove_all(ds);
+  }
+  EXPECT_EQ(entries(dir_), 0u) << "a failed run left temporary files";
+}
+
+TEST_F(CliTest, RunReportsDatasetErrorsBeforeRunJsonAndOptionErrors) {
+  // The dataset's errors come first (as when everything was read before the estimator ran), even
+  // though ground truth is read beside it; then a bad run.json; then the estimator's options.
+  const fs::path ds = simulated("ds");
+  setField(ds / "groundtruth.csv", 3, 1, "x");
+  const fs::path out = dir_ / "run";
+  fs::create_directories(out);
+  std::ofstream(out / "run.json") << "{not json";
+  const fs::path cfg = dir_ / "bad.yaml";
+  std::ofstream(cfg) << "filter:\n  no_such_option: 3\n";
+  Result r = runCli("run --dataset " + ds.string() + " --estimator filter --config " + cfg.string() + " --out " + out.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("groundtruth.csv:3:"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("run.json"), std::string::npos) << r.output;
+  fs::remove_all(ds);
+  const fs::path ds2 = simulated("ds2");
+  r = runCli("run --dataset " + ds2.string() + " --estimator filter --config " + cfg.string() + " --out " + out.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("run.json"), std::string::npos) << r.output;
+  fs::remove(out / "run.json");
+  r = runCli("run --dataset " + ds2.string() + " --estimator filter --config " + cfg.string() + " --out " + out.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("bad.yaml:2:"), std::string::npos) << r.output;
+  EXPECT_EQ(entries(out), 0u) << "a failed run left files in OUT";
+}
+
+TEST_F(CliTest, RunOutputDoesNotDependOnThreadTiming) {
+  // Files are formatted and written concurrently: two runs give byte-identical files.
+  const fs::path ds = simulated("ds");
+  const fs::path a = dir_ / "a", b = dir_ / "b";
+  Result r = runCli("run --dataset " + ds.string() + " --estimator filter --out " + a.string() + " --timings");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("timings [s]"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("trajectory.csv"), std::string::npos) << r.output;
+  r = runCli("run --dataset " + ds.string() + " --estimator filter --out " + b.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* f : {"trajectory.csv", "trajectory.tum", "legodom.csv", "contacts.csv", "metrics.json"}) {
+    SCOPED_TRACE(f);
+    const std::string ta = slurp(a / "filter" / f);
+    EXPECT_GT(ta.size(), 100u);
+    EXPECT_EQ(ta, slurp(b / "filter" / f));
+  }
 }
 
 }  // namespace
