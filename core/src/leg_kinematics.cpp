@@ -2,6 +2,8 @@
 
 #include <Eigen/QR>
 #include <cassert>
+#include <cmath>
+#include <stdexcept>
 
 namespace proprio {
 
@@ -163,28 +165,31 @@ void legBiasTorquesFromKinematics(const Leg& leg, const LegWorkspace& fk, const 
              omega.data(), domega.data(), acc.data(), force.data(), moment.data(), h_out, nullptr, nullptr);
 }
 
-Vec3 grfFromTorques(const LegJacobian& J_b_foot, const LegVectorRef& tau_leg, const LegVectorRef& h_leg) {
-  if (J_b_foot.cols() == 3) {
-    const Vec3 rhs = -(tau_leg - h_leg);
-    const Vec3 c0 = J_b_foot.col(0);
-    const Vec3 c1 = J_b_foot.col(1);
-    const Vec3 c2 = J_b_foot.col(2);
-    // Well-conditioned square J: F = J^-T rhs in closed form. The columns of J^-T are
-    // (c1 x c2, c2 x c0, c0 x c1) / det J (so that c_i . F = rhs_i). "Well conditioned" is the
-    // Hadamard ratio |det J| / (|c0| |c1| |c2|) >= kGrfMinHadamardRatio, which bounds the
-    // condition number of J with its columns normalised by 3 sqrt(3) / ratio.
-    const Vec3 c12 = c1.cross(c2);
-    const double det = c0.dot(c12);
-    const double norms2 = c0.squaredNorm() * c1.squaredNorm() * c2.squaredNorm();
-    if (det * det >= kGrfMinHadamardRatio * kGrfMinHadamardRatio * norms2 && norms2 > 0.0) {
-      return (rhs[0] * c12 + rhs[1] * c2.cross(c0) + rhs[2] * c0.cross(c1)) / det;
-    }
-    // A rank-revealing solve, not LU: at a singular pose (e.g. HyQ's straight leg at q = 0, where
-    // J has an exact zero row) LU divided by a zero pivot and returned inf/NaN; the complete
-    // orthogonal decomposition returns the minimum-norm force there and the exact inverse
-    // otherwise.
-    return grfFromTorquesCod(J_b_foot, tau_leg, h_leg);
+Vec3 grfFromTorques3(const Mat3& J_b_foot, const Vec3& tau_leg, const Vec3& h_leg) {
+  const Vec3 rhs = -(tau_leg - h_leg);
+  const Vec3 c0 = J_b_foot.col(0);
+  const Vec3 c1 = J_b_foot.col(1);
+  const Vec3 c2 = J_b_foot.col(2);
+  // Well-conditioned square J: F = J^-T rhs in closed form. The columns of J^-T are
+  // (c1 x c2, c2 x c0, c0 x c1) / det J (so that c_i . F = rhs_i). "Well conditioned" is the
+  // Hadamard ratio |det J| / (|c0| |c1| |c2|) >= kGrfMinHadamardRatio, which bounds the
+  // condition number of J with its columns normalised by 3 sqrt(3) / ratio.
+  const Vec3 c12 = c1.cross(c2);
+  const double det = c0.dot(c12);
+  const double norms2 = c0.squaredNorm() * c1.squaredNorm() * c2.squaredNorm();
+  if (det * det >= kGrfMinHadamardRatio * kGrfMinHadamardRatio * norms2 && norms2 > 0.0) {
+    return (rhs[0] * c12 + rhs[1] * c2.cross(c0) + rhs[2] * c0.cross(c1)) / det;
   }
+  // A rank-revealing solve, not LU: at a singular pose (e.g. HyQ's straight leg at q = 0, where
+  // J has an exact zero row) LU divided by a zero pivot and returned inf/NaN; the complete
+  // orthogonal decomposition returns the minimum-norm force there and the exact inverse
+  // otherwise.
+  const Mat3 Jt = J_b_foot.transpose();
+  return Eigen::CompleteOrthogonalDecomposition<Mat3>(Jt).solve(rhs);
+}
+
+Vec3 grfFromTorques(const LegJacobian& J_b_foot, const LegVectorRef& tau_leg, const LegVectorRef& h_leg) {
+  if (J_b_foot.cols() == 3) return grfFromTorques3(Mat3(J_b_foot), Vec3(tau_leg), Vec3(h_leg));
   return grfFromTorquesCod(J_b_foot, tau_leg, h_leg);
 }
 
@@ -198,6 +203,187 @@ Vec3 grfFromTorquesCod(const LegJacobian& J_b_foot, const LegVectorRef& tau_leg,
   const JtType Jt = J_b_foot.transpose();
   Eigen::CompleteOrthogonalDecomposition<JtType> cod(Jt);
   return cod.solve(rhs);
+}
+
+// ----------------------------------------------------------------------------------------------
+// Three-joint fast path, two legs per call.
+// ----------------------------------------------------------------------------------------------
+
+namespace {
+
+using V = Lane2Vec3;
+using M = Lane2Mat3;
+
+// The lane operations, always inlined (the recursions are a few hundred of them on registers).
+
+[[gnu::always_inline]] inline V operator+(const V& a, const V& b) {
+  V r;
+  for (int i = 0; i < 3; ++i) r[i] = a[i] + b[i];
+  return r;
+}
+[[gnu::always_inline]] inline V operator-(const V& a, const V& b) {
+  V r;
+  for (int i = 0; i < 3; ++i) r[i] = a[i] - b[i];
+  return r;
+}
+[[gnu::always_inline]] inline V operator*(const Lane2& s, const V& a) {
+  V r;
+  for (int i = 0; i < 3; ++i) r[i] = s * a[i];
+  return r;
+}
+[[gnu::always_inline]] inline V cross(const V& a, const V& b) {
+  V r;
+  r[0] = a[1] * b[2] - a[2] * b[1];
+  r[1] = a[2] * b[0] - a[0] * b[2];
+  r[2] = a[0] * b[1] - a[1] * b[0];
+  return r;
+}
+[[gnu::always_inline]] inline Lane2 dot(const V& a, const V& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+// A v
+[[gnu::always_inline]] inline V mul(const M& A, const V& v) {
+  V r;
+  for (int i = 0; i < 3; ++i) r[i] = A(i, 0) * v[0] + A(i, 1) * v[1] + A(i, 2) * v[2];
+  return r;
+}
+// A^T v
+[[gnu::always_inline]] inline V mulT(const M& A, const V& v) {
+  V r;
+  for (int i = 0; i < 3; ++i) r[i] = A(0, i) * v[0] + A(1, i) * v[1] + A(2, i) * v[2];
+  return r;
+}
+// A B
+[[gnu::always_inline]] inline M mul(const M& A, const M& B) {
+  M r;
+  for (int c = 0; c < 3; ++c)
+    for (int i = 0; i < 3; ++i) r(i, c) = A(i, 0) * B(0, c) + A(i, 1) * B(1, c) + A(i, 2) * B(2, c);
+  return r;
+}
+[[gnu::always_inline]] inline V broadcast(const Vec3& a) { return V(a, a); }
+
+const Leg& checkThreeJoints(const Leg& leg) {
+  if (leg.dof != 3 || leg.links.size() != 3)
+    throw std::invalid_argument("Leg3PairConstants: leg " + leg.name + " does not have three joints");
+  return leg;
+}
+
+}  // namespace
+
+Lane2Mat3::Lane2Mat3(const Mat3& a, const Mat3& b) {
+  for (int c = 0; c < 3; ++c)
+    for (int r = 0; r < 3; ++r) (*this)(r, c) = Lane2(a(r, c), b(r, c));
+}
+
+Mat3 Lane2Mat3::lane(int k) const {
+  Mat3 A;
+  for (int c = 0; c < 3; ++c)
+    for (int r = 0; r < 3; ++r) A(r, c) = (*this)(r, c)[k];
+  return A;
+}
+
+Mat3 Leg3PairKinematics::jacobian(int lane) const {
+  Mat3 J;
+  for (int i = 0; i < 3; ++i) J.col(i) = J_b_foot[static_cast<std::size_t>(i)].lane(lane);
+  return J;
+}
+
+Leg3PairConstants::Leg3PairConstants(const Leg& a, const Leg& b) {
+  const Leg* legs[2] = {&checkThreeJoints(a), &checkThreeJoints(b)};
+  for (std::size_t i = 0; i < 3; ++i) {
+    Mat3 E2[2], C2[2], S2[2], IO2[2];
+    Vec3 t2[2], a2[2], La2[2], mc2[2];
+    double m2[2];
+    for (int k = 0; k < 2; ++k) {
+      const LegLink& link = legs[k]->links[i];
+      const Mat3 L = link.T_prev_joint.linear();
+      const Vec3& ax = link.axis;
+      const Mat3 aaT = ax * ax.transpose();
+      E2[k] = L * aaT;
+      C2[k] = L * (Mat3::Identity() - aaT);
+      S2[k] = L * skew(ax);
+      t2[k] = link.T_prev_joint.translation();
+      a2[k] = ax;
+      La2[k] = L * ax;
+      const BodyInertia& I = link.inertia;
+      m2[k] = I.mass;
+      mc2[k] = I.mass * I.com;
+      IO2[k] = I.inertia_com + I.mass * (I.com.squaredNorm() * Mat3::Identity() - I.com * I.com.transpose());
+    }
+    E[i] = M(E2[0], E2[1]);
+    C[i] = M(C2[0], C2[1]);
+    S[i] = M(S2[0], S2[1]);
+    t[i] = V(t2[0], t2[1]);
+    axis[i] = V(a2[0], a2[1]);
+    L_axis[i] = V(La2[0], La2[1]);
+    mass[i] = Lane2(m2[0], m2[1]);
+    mc[i] = V(mc2[0], mc2[1]);
+    I_O[i] = M(IO2[0], IO2[1]);
+  }
+  t_foot = V(a.T_last_foot.translation(), b.T_last_foot.translation());
+}
+
+void leg3PairForwardKinematics(const Leg3PairConstants& legs, const Vec3& q_a, const Vec3& q_b,
+                               Leg3PairKinematics& fk) {
+  for (std::size_t i = 0; i < 3; ++i) {
+    const auto j = static_cast<Eigen::Index>(i);
+    const Lane2 c(std::cos(q_a[j]), std::cos(q_b[j]));
+    const Lane2 s(std::sin(q_a[j]), std::sin(q_b[j]));
+    for (std::size_t e = 0; e < 9; ++e) fk.R_prev[i].m[e] = legs.E[i].m[e] + c * legs.C[i].m[e] + s * legs.S[i].m[e];
+  }
+  const M& R_b_0 = fk.R_prev[0];
+  const M R_b_1 = mul(R_b_0, fk.R_prev[1]);
+  fk.p_b[0] = legs.t[0];
+  fk.p_b[1] = fk.p_b[0] + mul(R_b_0, legs.t[1]);
+  fk.p_b[2] = fk.p_b[1] + mul(R_b_1, legs.t[2]);
+  // R_b_2 t_foot = R_b_1 (R_prev_2 t_foot): R_b_2 itself is not needed.
+  fk.p_b_foot = fk.p_b[2] + mul(R_b_1, mul(fk.R_prev[2], legs.t_foot));
+  // axis_b_i = R_b_i a_i = R_b_{i-1} (L_i a_i), as Rot(a_i, q) a_i = a_i.
+  fk.axis_b[0] = legs.L_axis[0];
+  fk.axis_b[1] = mul(R_b_0, legs.L_axis[1]);
+  fk.axis_b[2] = mul(R_b_1, legs.L_axis[2]);
+  for (std::size_t i = 0; i < 3; ++i) fk.J_b_foot[i] = cross(fk.axis_b[i], fk.p_b_foot - fk.p_b[i]);
+}
+
+void leg3PairBiasTorques(const Leg3PairConstants& legs, const Leg3PairKinematics& fk, const Vec3& qd_a,
+                         const Vec3& qd_b, const Vec3& omega_b, const Vec3& g_b, Vec3& h_a, Vec3& h_b) {
+  std::array<V, 3> f, n;
+  // Link 0: the base has omega_b, no angular acceleration and proper acceleration -g_b.
+  V w, dw, acc;
+  {
+    const M& R = fk.R_prev[0];
+    const V W = broadcast(omega_b);
+    const V w_p = mulT(R, W);
+    const V w_rel = Lane2(qd_a[0], qd_b[0]) * legs.axis[0];
+    w = w_p + w_rel;
+    dw = cross(w_p, w_rel);
+    acc = mulT(R, cross(W, cross(W, legs.t[0])) - broadcast(g_b));
+  }
+  for (std::size_t i = 0;; ++i) {
+    f[i] = legs.mass[i] * acc + cross(dw, legs.mc[i]) + cross(w, cross(w, legs.mc[i]));
+    n[i] = mul(legs.I_O[i], dw) + cross(w, mul(legs.I_O[i], w)) + cross(legs.mc[i], acc);
+    if (i == 2) break;
+    const M& R = fk.R_prev[i + 1];
+    const V& t = legs.t[i + 1];
+    const auto j = static_cast<Eigen::Index>(i + 1);
+    const V w_p = mulT(R, w);
+    const V w_rel = Lane2(qd_a[j], qd_b[j]) * legs.axis[i + 1];
+    acc = mulT(R, acc + cross(dw, t) + cross(w, cross(w, t)));
+    dw = mulT(R, dw) + cross(w_p, w_rel);
+    w = w_p + w_rel;
+  }
+  V F = f[2];
+  V N = n[2];
+  Lane2 h[3];
+  h[2] = dot(legs.axis[2], N);
+  for (int i = 1; i >= 0; --i) {
+    const auto k = static_cast<std::size_t>(i);
+    const M& R = fk.R_prev[k + 1];
+    const V RF = mul(R, F);
+    N = n[k] + mul(R, N) + cross(legs.t[k + 1], RF);
+    F = f[k] + RF;
+    h[k] = dot(legs.axis[k], N);
+  }
+  h_a = Vec3(h[0][0], h[1][0], h[2][0]);
+  h_b = Vec3(h[0][1], h[1][1], h[2][1]);
 }
 
 }  // namespace proprio

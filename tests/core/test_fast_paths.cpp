@@ -5,12 +5,20 @@
 //   (b) legBiasTorquesFromKinematics (rotations from the forward kinematics) against
 //       legBiasTorques (its own trigonometry) on every robot in code;
 //   (c) projectToSO3 (Newton polar iteration) against projectToSO3Svd on near-orthogonal,
-//       far-from-orthogonal, det < 0 and det = 0 matrices.
+//       far-from-orthogonal, det < 0 and det = 0 matrices;
+//   (d) the three-joint pair path (leg3PairForwardKinematics, leg3PairBiasTorques) against
+//       legForwardKinematics and legBiasTorques on every three-joint leg of the robots in code,
+//       paired with itself and with every other three-joint leg (also of another robot), and
+//       grfFromTorques3 (fixed size) against grfFromTorques.
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
+#include <stdexcept>
+#include <vector>
 
 #include "proprio/core/leg_kinematics.hpp"
 #include "proprio/core/so3.hpp"
@@ -102,6 +110,75 @@ TEST(FastPaths, BiasTorquesFromKinematicsMatchLegBiasTorques) {
       }
     }
   }
+}
+
+TEST(FastPaths, ThreeJointPairMatchesGeneralKinematicsAndBiasTorques) {
+  // Every three-joint leg: HyQ's (axis-aligned joints), the hexapod's (rotated joint frames) and
+  // the fixed-joint chain's (rotated frames, a diagonal axis, lumped inertias).
+  std::vector<RobotModel> robots;
+  for (const auto& robot : {test::hexapod(), test::fixedJointLeg(), test::hyq()}) robots.push_back(robot.build());
+  std::vector<const Leg*> legs;
+  for (const RobotModel& m : robots)
+    for (const Leg& leg : m.legs())
+      if (leg.dof == 3) legs.push_back(&leg);
+  ASSERT_EQ(legs.size(), 11u);
+  std::mt19937 rng(16);
+  std::uniform_real_distribution<double> u(-1.5, 1.5);
+  auto random3 = [&](double scale) { return Vec3(scale * u(rng), scale * u(rng), scale * u(rng)); };
+  double worst_h = 0.0, worst_J = 0.0;
+  int cases = 0;
+  for (const Leg* a : legs) {
+    for (const Leg* b : legs) {
+      const Leg3PairConstants pair(*a, *b);
+      for (int trial = 0; trial < 10; ++trial) {
+        const Vec3 q_a = random3(1.0), q_b = a == b ? q_a : random3(1.0);
+        const Vec3 qd_a = random3(4.0), qd_b = a == b ? qd_a : random3(4.0);
+        const Vec3 omega_b = random3(1.0);
+        const Vec3 g_b = expSO3(Vec3(0.3 * u(rng), 0.3 * u(rng), 0.0)) * Vec3(0, 0, -9.81);
+        Leg3PairKinematics fk;
+        leg3PairForwardKinematics(pair, q_a, q_b, fk);
+        Vec3 h_a, h_b;
+        leg3PairBiasTorques(pair, fk, qd_a, qd_b, omega_b, g_b, h_a, h_b);
+        const Leg* leg[2] = {a, b};
+        const Vec3 q[2] = {q_a, q_b}, qd[2] = {qd_a, qd_b}, h[2] = {h_a, h_b};
+        for (int lane = 0; lane < 2; ++lane) {
+          LegWorkspace ws;
+          LegJacobian J_ref;
+          const Vec3 p_ref = legForwardKinematics(*leg[lane], q[lane], ws, &J_ref);
+          LegVector h_ref(3);
+          legBiasTorques(*leg[lane], q[lane], qd[lane], omega_b, g_b, ws, h_ref);
+          const Mat3 J = fk.jacobian(lane);
+          EXPECT_LE((fk.footPosition(lane) - p_ref).norm(), 1e-12 * p_ref.norm()) << leg[lane]->name;
+          EXPECT_LE((J - J_ref).norm(), 1e-12 * J_ref.norm()) << leg[lane]->name;
+          EXPECT_LE((h[lane] - h_ref).norm(), 1e-12 * h_ref.norm()) << leg[lane]->name << " trial " << trial;
+          ASSERT_GT(h_ref.norm(), 0.0);
+          worst_h = std::max(worst_h, (h[lane] - h_ref).norm() / h_ref.norm());
+          worst_J = std::max(worst_J, (J - J_ref).norm() / J_ref.norm());
+          for (int i = 0; i < 3; ++i) {
+            EXPECT_LE((fk.p_b[static_cast<std::size_t>(i)].lane(lane) - ws.p_b_i[static_cast<std::size_t>(i)]).norm(),
+                      1e-12 * (1.0 + ws.p_b_i[static_cast<std::size_t>(i)].norm()));
+            EXPECT_LE((fk.axis_b[static_cast<std::size_t>(i)].lane(lane) - ws.axis_b_i[static_cast<std::size_t>(i)]).norm(),
+                      1e-12);
+            EXPECT_LE((fk.R_prev[static_cast<std::size_t>(i)].lane(lane) - ws.R_prev_i[static_cast<std::size_t>(i)]).norm(),
+                      1e-12);
+          }
+          // The GRF from the fixed-size Jacobian: the same function as the general form.
+          const Vec3 tau = random3(50.0);
+          EXPECT_EQ(grfFromTorques3(J, tau, h[lane]), grfFromTorques(LegJacobian(J), tau, h[lane]));
+          ++cases;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(cases, 11 * 11 * 10 * 2);
+  std::printf("three-joint pair path: worst relative difference h %.2e, J %.2e\n", worst_h, worst_J);
+}
+
+TEST(FastPaths, ThreeJointPairRejectsOtherLegs) {
+  const RobotModel planar = test::planarLeg().build();
+  const RobotModel hyq = test::hyq().build();
+  EXPECT_THROW(Leg3PairConstants(planar.leg(0), hyq.leg(0)), std::invalid_argument);
+  EXPECT_THROW(Leg3PairConstants(hyq.leg(0), planar.leg(0)), std::invalid_argument);
 }
 
 double orthoError(const Mat3& R) { return (R.transpose() * R - Mat3::Identity()).norm(); }

@@ -100,8 +100,94 @@ inline constexpr double kGrfMinHadamardRatio = 1e-3;
 /// over det J), equal to the decomposition's solution to rounding (~1e-16 cond).
 Vec3 grfFromTorques(const LegJacobian& J_b_foot, const LegVectorRef& tau_leg, const LegVectorRef& h_leg);
 
+/// grfFromTorques for a three-joint leg in fixed-size types (the same closed form and fallback,
+/// bit-identical; the general form calls it for 3 x 3 J).
+Vec3 grfFromTorques3(const Mat3& J_b_foot, const Vec3& tau_leg, const Vec3& h_leg);
+
 /// The same F_b by the complete orthogonal decomposition for every J (the reference and fallback
 /// of grfFromTorques).
 Vec3 grfFromTorquesCod(const LegJacobian& J_b_foot, const LegVectorRef& tau_leg, const LegVectorRef& h_leg);
+
+// ----------------------------------------------------------------------------------------------
+// Fast path for three-joint legs (HyQ's and most quadrupeds'), two legs at a time: the forward
+// kinematics, foot Jacobian and bias torques h above in fixed-size types, unrolled, with the legs'
+// constants precomputed once and the two legs of a pair computed side by side in the two lanes of
+// Lane2 (one SSE2 instruction per operation on both). The same equations; equal to
+// legForwardKinematics and legBiasTorques to rounding (tests/core/test_fast_paths.cpp checks
+// 1e-12 relative on every three-joint leg of the robots in code). A single leg is paired with
+// itself. Used per sample by the filter; nothing here allocates.
+// ----------------------------------------------------------------------------------------------
+
+/// Two doubles, one per leg of a pair (lane 0 = leg a, lane 1 = leg b).
+using Lane2 = Eigen::Array2d;
+/// A 3-vector per lane.
+struct Lane2Vec3 {
+  std::array<Lane2, 3> v{Lane2::Zero(), Lane2::Zero(), Lane2::Zero()};
+  Lane2& operator[](int i) { return v[static_cast<std::size_t>(i)]; }
+  const Lane2& operator[](int i) const { return v[static_cast<std::size_t>(i)]; }
+  Lane2Vec3() = default;
+  Lane2Vec3(const Vec3& a, const Vec3& b) : v{Lane2(a[0], b[0]), Lane2(a[1], b[1]), Lane2(a[2], b[2])} {}
+  Vec3 lane(int k) const { return Vec3(v[0][k], v[1][k], v[2][k]); }
+};
+/// A 3 x 3 matrix per lane, column major: element (r, c) at m[r + 3 c].
+struct Lane2Mat3 {
+  std::array<Lane2, 9> m;
+  Lane2& operator()(int r, int c) { return m[static_cast<std::size_t>(r + 3 * c)]; }
+  const Lane2& operator()(int r, int c) const { return m[static_cast<std::size_t>(r + 3 * c)]; }
+  Lane2Mat3() { m.fill(Lane2::Zero()); }
+  Lane2Mat3(const Mat3& a, const Mat3& b);
+  Mat3 lane(int k) const;
+};
+
+/// Constants of a pair of three-joint legs (links i = 0, 1, 2 base to foot; L_i =
+/// T_prev_joint.linear(), a_i the joint axis), per lane:
+///   R_prev_i(q) = L_i Rot(a_i, q) = E_i + cos(q) C_i + sin(q) S_i   (Rodrigues)
+///   with E_i = L_i a_i a_i^T, C_i = L_i (I - a_i a_i^T), S_i = L_i S(a_i);
+/// and each link's mass m_i, first moment m_i c_i [kg m] and rotational inertia about its own
+/// origin I_O,i = I_com,i + m_i (|c_i|^2 I - c_i c_i^T) [kg m^2] (link frame).
+struct Leg3PairConstants {
+  /// Throws std::invalid_argument unless both legs have three joints. a and b may be the same.
+  Leg3PairConstants(const Leg& a, const Leg& b);
+
+  std::array<Lane2Mat3, 3> E, C, S;
+  std::array<Lane2Vec3, 3> t;       ///< origin of link i in link i-1 (the base for i = 0) [m]
+  std::array<Lane2Vec3, 3> axis;    ///< a_i, link frame (unit)
+  std::array<Lane2Vec3, 3> L_axis;  ///< L_i a_i = R_prev_i(q) a_i: the axis in link i-1
+  Lane2Vec3 t_foot;                 ///< foot centre in link 2 [m]
+  std::array<Lane2, 3> mass;        ///< [kg]
+  std::array<Lane2Vec3, 3> mc;      ///< m_i c_i [kg m]
+  std::array<Lane2Mat3, 3> I_O;     ///< [kg m^2]
+};
+
+/// Forward kinematics of a pair of three-joint legs, per lane.
+struct Leg3PairKinematics {
+  std::array<Lane2Mat3, 3> R_prev;  ///< link i orientation in link i-1 (the base for i = 0)
+  std::array<Lane2Vec3, 3> p_b;     ///< link i origin in the base [m]
+  std::array<Lane2Vec3, 3> axis_b;  ///< joint i axis in the base
+  Lane2Vec3 p_b_foot;               ///< foot centre in the base [m]
+  std::array<Lane2Vec3, 3> J_b_foot;  ///< columns of the translational foot Jacobian [m/rad]
+
+  Vec3 footPosition(int lane) const { return p_b_foot.lane(lane); }
+  /// J_b_foot of legForwardKinematics for the leg in `lane`.
+  Mat3 jacobian(int lane) const;
+};
+
+/// legForwardKinematics for a pair: q_a, q_b the legs' own three angles [rad].
+void leg3PairForwardKinematics(const Leg3PairConstants& legs, const Vec3& q_a, const Vec3& q_b,
+                               Leg3PairKinematics& fk);
+
+/// legBiasTorques for a pair, on its forward kinematics fk at the same angles: the paper's h of
+/// eq. (3), ID(q, qd, 0, {omega_b, 0, -g_b}) [N m] (omega_b, g_b the base's, shared by both legs),
+/// by the same Newton-Euler recursion (link frames) written with the first moments and origin
+/// inertias:
+///   forward (i = 0, 1, 2; w, dw, acc of the parent; the base's: omega_b, 0, -g_b):
+///     w_i = R_i^T w_{i-1} + a_i qd_i,  dw_i = R_i^T dw_{i-1} + (R_i^T w_{i-1}) x a_i qd_i,
+///     acc_i = R_i^T (acc_{i-1} + dw_{i-1} x t_i + w_{i-1} x (w_{i-1} x t_i)),
+///     f_i = m_i acc_i + dw_i x mc_i + w_i x (w_i x mc_i),
+///     n_i = I_O,i dw_i + w_i x (I_O,i w_i) + mc_i x acc_i   (moment about the link origin);
+///   backward: F_2 = f_2, N_2 = n_2; F_i = f_i + R_{i+1} F_{i+1},
+///     N_i = n_i + R_{i+1} N_{i+1} + t_{i+1} x R_{i+1} F_{i+1};  h_i = a_i . N_i.
+void leg3PairBiasTorques(const Leg3PairConstants& legs, const Leg3PairKinematics& fk, const Vec3& qd_a,
+                         const Vec3& qd_b, const Vec3& omega_b, const Vec3& g_b, Vec3& h_a, Vec3& h_b);
 
 }  // namespace proprio
