@@ -49,21 +49,18 @@ int ContactDetector::numStance() const {
 }
 
 void ContactDetector::update(double t, const LegVectorRef& q, const LegVectorRef& qd, const LegVectorRef& tau,
-                             const Vec3& omega_b, const Vec3& g_b, const LegKinematicsCache* kin) {
+                             const Vec3& omega_b, const Vec3& g_b, LegKinematicsCache* kin) {
   if (kin == nullptr) {
     own_kin_.update(q);
     kin = &own_kin_;
   }
+  kin->updateBiasTorques(qd, omega_b, g_b);
   const double on = epsilon_ + 0.5 * options_.hysteresis_n;
   const double off = epsilon_ - 0.5 * options_.hysteresis_n;
   for (int i = 0; i < model_->numLegs(); ++i) {
-    const Leg& leg = model_->leg(i);
     const auto k = static_cast<std::size_t>(i);
-    const auto qd_leg = qd.segment(leg.first_joint, leg.dof);
-    LegVector h(leg.dof);
-    legBiasTorquesFromKinematics(leg, kin->workspace(i), qd_leg, omega_b, g_b, h);
     LegContact& c = legs_[k];
-    c.F_b_foot = grfFromTorques(kin->jacobian(i), tau.segment(leg.first_joint, leg.dof), h);
+    c.F_b_foot = kin->groundReactionForce(i, tau);
     c.force_norm = c.F_b_foot.norm();
     // Eq. (4), with optional hysteresis (on/off thresholds) and dwell time.
     bool want = c.alpha ? (c.force_norm > off) : (c.force_norm > on);

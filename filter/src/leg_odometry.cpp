@@ -43,10 +43,9 @@ bool LegOdometry::update(const LegVectorRef& q, const LegVectorRef& qd, const Ve
   Vec3 sum = Vec3::Zero();
   int n = 0;
   for (int i = 0; i < model_->numLegs(); ++i) {
-    const Leg& leg = model_->leg(i);
     const auto k = static_cast<std::size_t>(i);
     p_foot_[k] = kin->footPosition(i);
-    v_leg_[k] = legBaseVelocity(kin->jacobian(i), p_foot_[k], qd.segment(leg.first_joint, leg.dof), omega_b);
+    v_leg_[k] = kin->baseVelocity(i, qd, omega_b);
     if (stance[k]) {
       sum += v_leg_[k];
       ++n;

@@ -3,11 +3,11 @@
 //   F_b_foot = -(J_b_foot^T(q))^-1 (tau - h(q, qd, omega_b, g_b))      [N], base frame, per leg
 //   alpha    = 1 if |F_b_foot| > epsilon, else 0
 //
-// h is core's legBiasTorques, evaluated on the shared forward kinematics with
-// legBiasTorquesFromKinematics (gravity, Coriolis and centrifugal torques of the leg links with the
-// base rotating at omega_b; g_b = R_w_b^T g_w from the current attitude estimate) and the solve is
-// core's grfFromTorques. Optional hysteresis (two thresholds) and minimum dwell time, both off by
-// default so that the paper's single-threshold detector is reproduced.
+// h is core's legBiasTorques, evaluated on the shared forward kinematics (LegKinematicsCache:
+// gravity, Coriolis and centrifugal torques of the leg links with the base rotating at omega_b;
+// g_b = R_w_b^T g_w from the current attitude estimate) and the solve is core's grfFromTorques.
+// Optional hysteresis (two thresholds) and minimum dwell time, both off by default so that the
+// paper's single-threshold detector is reproduced.
 #pragma once
 
 #include <vector>
@@ -53,9 +53,9 @@ class ContactDetector {
 
   /// One sample: q, qd, tau in the model's joint order; omega_b the (bias-corrected) base angular
   /// velocity [rad/s]; g_b gravity in the base frame [m/s^2]; t [s] for the dwell time. `kin`
-  /// (optional) holds the foot Jacobians at this q, computed here when null.
+  /// (optional) holds the forward kinematics at this q (computed here when null) and receives h.
   void update(double t, const LegVectorRef& q, const LegVectorRef& qd, const LegVectorRef& tau,
-              const Vec3& omega_b, const Vec3& g_b, const LegKinematicsCache* kin = nullptr);
+              const Vec3& omega_b, const Vec3& g_b, LegKinematicsCache* kin = nullptr);
 
   const std::vector<LegContact>& legs() const { return legs_; }
   const LegContact& leg(int i) const { return legs_[static_cast<std::size_t>(i)]; }

@@ -46,6 +46,10 @@ inline Vec3 legBaseVelocity(const LegJacobian& J_b_foot, const Vec3& p_b_foot, c
                             const Vec3& omega_b) {
   return -(J_b_foot * qd_leg + omega_b.cross(p_b_foot));
 }
+/// The same for a three-joint leg in fixed-size types.
+inline Vec3 legBaseVelocity(const Mat3& J_b_foot, const Vec3& p_b_foot, const Vec3& qd_leg, const Vec3& omega_b) {
+  return -(J_b_foot * qd_leg + omega_b.cross(p_b_foot));
+}
 
 /// Eq. (8) over all legs of a model.
 class LegOdometry {
