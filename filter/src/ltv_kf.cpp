@@ -1,6 +1,6 @@
 #include "proprio/filter/ltv_kf.hpp"
 
-#include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <cmath>
 #include <string>
 
@@ -62,26 +62,37 @@ bool LtvKalmanFilter::updateVelocity(const Vec3& z_w, const Mat3& R_z) {
   // H = [0 I]: innovation nu = z - v, S = Pvv + R_z, K = P H^T S^-1 = [Ppv; Pvv] S^-1.
   const Vec3 nu = z_w - x_.tail<3>();
   const Mat3 S = P_.bottomRightCorner<3, 3>() + R_z;
-  const Eigen::LLT<Mat3> llt(S);
-  nis_ = nu.dot(llt.solve(nu));
+  // S is 3 x 3 and positive definite: one closed-form inverse (cofactors over det S) serves the
+  // gate and the gain, instead of seven triangular solves (each a chain of divisions).
+  const Mat3 S_inv = S.inverse();
+  nis_ = nu.dot(S_inv * nu);
   if (o_.legodom_gate_chi2 > 0.0 && nis_ > o_.legodom_gate_chi2) {
     ++rejected_;
     return false;
   }
-  const Eigen::Matrix<double, 6, 3> PHt = P_.rightCols<3>();
-  // S^-1 (P H^T)^T column by column: a 3 x 6 right-hand side would go through Eigen's blocked
-  // (GEMM-based) triangular solver, several times slower for this size.
-  Eigen::Matrix<double, 3, 6> SiHP;
-  for (int j = 0; j < 6; ++j) SiHP.col(j) = llt.solve(Vec3(PHt.row(j).transpose()));
-  const Eigen::Matrix<double, 6, 3> K = SiHP.transpose();
-  x_ += K * nu;
-  // Joseph form: P = (I - K H) P (I - K H)^T + K R K^T, with K H = [0 K] (H = [0 I]) written
-  // out: A = (I - K H) P = P - K P_v (P_v the bottom rows of P), A (I - K H)^T = A - A_v K^T
-  // (A_v the right columns of A).
-  const Mat6 A = P_ - K * P_.bottomRows<3>();
-  const Eigen::Matrix<double, 6, 3> KR = K * R_z;
-  P_ = A - A.rightCols<3>() * K.transpose() + KR * K.transpose();
-  P_ = 0.5 * (P_ + P_.transpose());
+  const Mat3 Ppp = P_.topLeftCorner<3, 3>();
+  const Mat3 Ppv = P_.topRightCorner<3, 3>();
+  const Mat3 Pvv = P_.bottomRightCorner<3, 3>();
+  const Mat3 K_p = Ppv * S_inv;
+  const Mat3 K_v = Pvv * S_inv;
+  x_.head<3>() += K_p * nu;
+  x_.tail<3>() += K_v * nu;
+  // Joseph form P = (I - K H) P (I - K H)^T + K R K^T, written out for H = [0 I], K = [K_p; K_v]:
+  // with A_p = Ppv - K_p Pvv, A_v = Pvv - K_v Pvv (the right columns of (I - K H) P) and
+  // D_p = K_p R - A_p, D_v = K_v R - A_v:
+  //   P_pp = Ppp - K_p Pvp + D_p K_p^T,  P_pv = A_p + D_p K_v^T,  P_vv = A_v + D_v K_v^T.
+  const Mat3 A_p = Ppv - K_p * Pvv;
+  const Mat3 A_v = Pvv - K_v * Pvv;
+  const Mat3 D_p = K_p * R_z - A_p;
+  const Mat3 D_v = K_v * R_z - A_v;
+  const Mat3 P_pp = Ppp - K_p * Ppv.transpose() + D_p * K_p.transpose();
+  const Mat3 P_pv = A_p + D_p * K_v.transpose();
+  const Mat3 P_vv = A_v + D_v * K_v.transpose();
+  // Symmetric by construction up to rounding; stored exactly symmetric.
+  P_.topLeftCorner<3, 3>() = 0.5 * (P_pp + P_pp.transpose());
+  P_.topRightCorner<3, 3>() = P_pv;
+  P_.bottomLeftCorner<3, 3>() = P_pv.transpose();
+  P_.bottomRightCorner<3, 3>() = 0.5 * (P_vv + P_vv.transpose());
   return true;
 }
 

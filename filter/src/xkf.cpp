@@ -1,6 +1,6 @@
 #include "proprio/filter/xkf.hpp"
 
-#include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <cmath>
 #include <string>
 
@@ -51,10 +51,16 @@ void AttitudeXkf::resetState(const Mat3& R_w_b, const Vec3& bias_b) {
 }
 
 void AttitudeXkf::removeTwist(const Vec3& h_unit) {
-  const Mat3 Pi = Mat3::Identity() - h_unit * h_unit.transpose();
-  P_.topLeftCorner<3, 3>() = Pi * P_.topLeftCorner<3, 3>() * Pi;
-  P_.topRightCorner<3, 3>() = Pi * P_.topRightCorner<3, 3>();
-  P_.bottomLeftCorner<3, 3>() = P_.topRightCorner<3, 3>().transpose();
+  // Pi X Pi and Pi X with Pi = I - h h^T, as rank-one corrections (X h, h^T X).
+  const Mat3 Paa = P_.topLeftCorner<3, 3>();
+  const Mat3 Pab = P_.topRightCorner<3, 3>();
+  const Vec3 Paa_h = Paa * h_unit;
+  const double hPh = h_unit.dot(Paa_h);
+  P_.topLeftCorner<3, 3>() = Paa - Paa_h * h_unit.transpose() - h_unit * Paa_h.transpose() +
+                             (hPh * h_unit) * h_unit.transpose();
+  const Mat3 Pab_new = Pab - h_unit * (h_unit.transpose() * Pab);
+  P_.topRightCorner<3, 3>() = Pab_new;
+  P_.bottomLeftCorner<3, 3>() = Pab_new.transpose();
   h_ = h_unit;
 }
 
@@ -72,11 +78,13 @@ bool AttitudeXkf::update(const Vec3& omega_m_b, const Vec3& f_b, double dt, cons
   const Mat3 Paa = P_.topLeftCorner<3, 3>();
   const Mat3 Pab = P_.topRightCorner<3, 3>();
   const Mat3 Pbb = P_.bottomRightCorner<3, 3>();
-  const Mat3 APab_B = A * Pab * B.transpose();
-  Mat3 Paa_new = A * Paa * A.transpose() + APab_B + APab_B.transpose() + B * Pbb * B.transpose();
+  const Mat3 APab = A * Pab;
+  const Mat3 BPbb = B * Pbb;
+  const Mat3 APab_B = APab * B.transpose();
+  Mat3 Paa_new = A * Paa * A.transpose() + APab_B + APab_B.transpose() + BPbb * B.transpose();
   Paa_new.diagonal().array() += o_.gyro_noise_density * o_.gyro_noise_density * dt;
   yaw_var_ += o_.gyro_noise_density * o_.gyro_noise_density * dt;
-  const Mat3 Pab_new = A * Pab + B * Pbb;
+  const Mat3 Pab_new = APab + BPbb;
   P_.topLeftCorner<3, 3>() = Paa_new;
   P_.topRightCorner<3, 3>() = Pab_new;
   P_.bottomLeftCorner<3, 3>() = Pab_new.transpose();
@@ -108,27 +116,42 @@ bool AttitudeXkf::update(const Vec3& omega_m_b, const Vec3& f_b, double dt, cons
   Vec6 delta;
   delta.head<3>() = logSO3(R_nlo.transpose() * R_);
   delta.tail<3>() = b_ - b_nlo;
-  // H = [S(h) 0]: H P = S(h) [Paa Pab], P H^T = (H P)^T.
-  const Mat3 Sh = skew(h);
-  const Eigen::Matrix<double, 3, 6> HP = Sh * P_.topRows<3>();
+  // H = [S(h) 0]: H P = S(h) [Paa Pab] (column by column h x P_j), P H^T = (H P)^T.
+  Eigen::Matrix<double, 3, 6> HP;
+  for (int j = 0; j < 6; ++j) HP.col(j) = h.cross(Vec3(P_.col(j).head<3>()));
   const double s_z = o_.specific_force_noise_density / (g_ * std::sqrt(dt));
-  const Vec3 nu = z - h - Sh * delta.head<3>();
-  Mat3 S = HP.leftCols<3>() * Sh.transpose();
+  const Vec3 nu = z - h - h.cross(Vec3(delta.head<3>()));
+  // S = H P H^T + R_z = HP_a S(h)^T + s_z^2 I (HP_a the left 3 x 3 of H P): row i of HP_a S(h)^T
+  // is (h x r_i)^T, r_i the i-th row of HP_a.
+  Mat3 S;
+  for (int i = 0; i < 3; ++i) S.row(i) = h.cross(Vec3(HP.row(i).head<3>().transpose())).transpose();
   S.diagonal().array() += s_z * s_z;
-  const Eigen::LLT<Mat3> llt(S);
-  // S^-1 H P column by column: a 3 x 6 right-hand side would go through Eigen's blocked
-  // (GEMM-based) triangular solver, several times slower for this size.
-  Eigen::Matrix<double, 3, 6> SiHP;
-  for (int j = 0; j < 6; ++j) SiHP.col(j) = llt.solve(Vec3(HP.col(j)));
-  const Eigen::Matrix<double, 6, 3> K = SiHP.transpose();
-  delta += K * nu;
+  // S is 3 x 3 and positive definite: one closed-form inverse (cofactors over det S) instead of
+  // six triangular solves (each a chain of divisions). K = P H^T S^-1 = (S^-1 H P)^T.
+  const Mat3 S_inv = S.inverse();
+  const Eigen::Matrix<double, 3, 6> SiHP = S_inv * HP;
+  delta += SiHP.transpose() * nu;
   // The twist about "up" (yaw) is unobservable for both observers: the XKF keeps the NLO's, so
   // that delta stays small and the linearisation about the NLO stays valid (a large unobservable
   // offset would otherwise make the bias-to-attitude coupling, Jr^-1(dtheta), far from the model's).
   delta.head<3>() -= h * h.dot(delta.head<3>());
   removeTwist(h);
-  P_ -= K * HP;
-  P_ = 0.5 * (P_ + P_.transpose());
+  // P <- P - K H P = P - (H P)^T S^-1 H P, symmetric: the three distinct blocks (P_ba = P_ab^T
+  // after removeTwist), the diagonal ones symmetrised.
+  const Mat3 HP_a = HP.leftCols<3>();
+  const Mat3 HP_b = HP.rightCols<3>();
+  const Mat3 K_a = SiHP.leftCols<3>().transpose();
+  const Mat3 K_b = SiHP.rightCols<3>().transpose();
+  const Mat3 KHP_aa = K_a * HP_a;
+  const Mat3 KHP_ab = K_a * HP_b;
+  const Mat3 KHP_bb = K_b * HP_b;
+  const Mat3 Paa_upd = P_.topLeftCorner<3, 3>() - KHP_aa;
+  const Mat3 Pbb_upd = P_.bottomRightCorner<3, 3>() - KHP_bb;
+  const Mat3 Pab_upd = P_.topRightCorner<3, 3>() - KHP_ab;
+  P_.topLeftCorner<3, 3>() = 0.5 * (Paa_upd + Paa_upd.transpose());
+  P_.bottomRightCorner<3, 3>() = 0.5 * (Pbb_upd + Pbb_upd.transpose());
+  P_.topRightCorner<3, 3>() = Pab_upd;
+  P_.bottomLeftCorner<3, 3>() = Pab_upd.transpose();
   R_ = R_nlo * expSO3(delta.head<3>());
   b_ = b_nlo + delta.tail<3>();
   return true;

@@ -2,6 +2,7 @@
 // noise matches the filter's model.
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
 #include <random>
 
 #include "proprio/core/error.hpp"
@@ -41,6 +42,40 @@ TEST(LtvKf, DiscretisationIsExact) {
     Q += FG * FG.transpose() * (0.09 * dt / n);
   }
   EXPECT_LT((kf.covariance() - Q).norm(), 1e-8 * Q.norm());
+}
+
+TEST(LtvKf, VelocityUpdateEqualsTheTextbookJosephForm) {
+  // The blockwise update (closed-form S^-1, Joseph form written out for H = [0 I]) against the
+  // dense textbook form: K = P H^T (H P H^T + R)^-1 by Cholesky, P = (I - K H) P (I - K H)^T +
+  // K R K^T, on random covariances, measurements and noise.
+  std::mt19937 rng(9);
+  std::normal_distribution<double> n(0.0, 1.0);
+  Eigen::Matrix<double, 3, 6> H = Eigen::Matrix<double, 3, 6>::Zero();
+  H.rightCols<3>().setIdentity();
+  for (int trial = 0; trial < 200; ++trial) {
+    Mat6 G;
+    for (int i = 0; i < 36; ++i) G.data()[i] = n(rng);
+    const Mat6 P = 1e-3 * (G * G.transpose() + 0.1 * Mat6::Identity());
+    Mat3 Gr;
+    for (int i = 0; i < 9; ++i) Gr.data()[i] = n(rng);
+    const Mat3 R = trial % 2 == 0 ? Mat3(9e-3 * Mat3::Identity()) : Mat3(1e-2 * (Gr * Gr.transpose() + 0.1 * Mat3::Identity()));
+    const Vec6 x(n(rng), n(rng), n(rng), n(rng), n(rng), n(rng));
+    const Vec3 z = x.tail<3>() + 0.1 * Vec3(n(rng), n(rng), n(rng));
+    LtvKalmanFilter kf(LtvKfOptions{});
+    kf.reset(x.head<3>(), x.tail<3>());
+    kf.setCovariance(P);
+    ASSERT_TRUE(kf.updateVelocity(z, R));
+    const Mat3 S = H * P * H.transpose() + R;
+    const Eigen::Matrix<double, 6, 3> K = P * H.transpose() * Eigen::LLT<Mat3>(S).solve(Mat3::Identity());
+    const Vec3 nu = z - H * x;
+    const Vec6 x_ref = x + K * nu;
+    const Mat6 IKH = Mat6::Identity() - K * H;
+    const Mat6 P_ref = IKH * P * IKH.transpose() + K * R * K.transpose();
+    EXPECT_LE((kf.state() - x_ref).norm(), 1e-12 * x_ref.norm()) << trial;
+    EXPECT_LE((kf.covariance() - P_ref).norm(), 1e-12 * P_ref.norm()) << trial;
+    EXPECT_EQ(kf.covariance(), kf.covariance().transpose());
+    EXPECT_NEAR(kf.lastNis(), nu.dot(Eigen::LLT<Mat3>(S).solve(nu)), 1e-12 * kf.lastNis());
+  }
 }
 
 TEST(LtvKf, NeesIsInsideThe95PercentBounds) {
