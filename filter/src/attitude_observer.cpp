@@ -37,10 +37,15 @@ void NloOptions::validate() const {
 
 Mat3 minimalRotationBetween(const Vec3& u, const Vec3& v, const Vec3& hint) {
   const Vec3 axis = u.cross(v);
-  const double s = axis.norm();
   const double c = u.dot(v);
+  if (c > 0.0) {
+    // Rodrigues about k = u x v with sin = |k| and 1 - cos = 1 - c: Q = I + S(k) + S(k)^2 (1 - c)/|k|^2,
+    // and (1 - c)/|k|^2 = 1/(1 + c) for unit u, v (no cancellation for c > 0, no trigonometry).
+    const Mat3 K = skew(axis);
+    return Mat3::Identity() + K + (K * K) / (1.0 + c);
+  }
+  const double s = axis.norm();
   if (s > 1e-12) return expSO3(axis * (std::atan2(s, c) / s));
-  if (c > 0.0) return Mat3::Identity();
   return expSO3(orthogonalUnit(v, hint) * M_PI);
 }
 

@@ -2,6 +2,7 @@
 // specific force (no translation, so f_b = R^T up g).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "kinematic_motion.hpp"
@@ -132,6 +133,19 @@ TEST(Nlo, MinimalRotationBetween) {
   }
   const Mat3 Q = minimalRotationBetween(-kUp, kUp, Vec3::UnitX());
   EXPECT_LT((Q * -kUp - kUp).norm(), 1e-12);
+  // The trigonometry-free form (u . v > 0) against Exp(angle * axis) from 90 degrees down to
+  // nearly parallel vectors (the NLO's case: the estimate's gravity direction close to the measured).
+  for (int i = 0; i < 200; ++i) {
+    const Vec3 u = Vec3(n(rng), n(rng), n(rng)).normalized();
+    const Vec3 w = Vec3(n(rng), n(rng), n(rng)).cross(u).normalized();
+    const double angle = 1.5 * std::pow(10.0, -0.05 * i);  // 1.5 rad .. 1e-10 rad
+    const Vec3 v = std::cos(angle) * u + std::sin(angle) * w;
+    const Vec3 axis = u.cross(v);
+    const Mat3 Q_exp = expSO3(axis * (std::atan2(axis.norm(), u.dot(v)) / axis.norm()));
+    const Mat3 Qi = minimalRotationBetween(u, v, Vec3::UnitX());
+    EXPECT_LT((Qi - Q_exp).norm(), 1e-15) << "angle " << angle;
+    EXPECT_LT((Qi.transpose() * Qi - Mat3::Identity()).norm(), 1e-15);
+  }
 }
 
 TEST(Nlo, OptionsAreValidated) {
