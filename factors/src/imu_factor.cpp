@@ -9,9 +9,13 @@ namespace {
 const StateManifold kManifold;
 }
 
-ImuFactor::ImuFactor(const ImuPreintegration* preintegration) : pre_(preintegration) { refresh(); }
+ImuFactor::ImuFactor(const ImuPreintegration* preintegration) : pre_(preintegration) {
+  cache_.resize(15, {kStateSize, kStateSize});
+  refresh();
+}
 
 void ImuFactor::refresh() {
+  cache_.invalidate();
   Mat15 cov = Mat15::Zero();
   cov.topLeftCorner<9, 9>() = pre_->covariance();
   const ImuNoise& n = pre_->options().noise;
@@ -83,22 +87,22 @@ void ImuFactor::evaluateTangent(const double* xi, const double* xj, Eigen::Matri
 }
 
 bool ImuFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  // Both Jacobians are computed with every evaluation and memoised (evaluation_cache.hpp): Ceres
+  // asks for the Jacobian at the point whose cost it has just evaluated.
+  if (cache_.lookup(parameters, residuals, jacobians)) return true;
+  cache_.invalidate();
   Eigen::Matrix<double, 15, 1> r;
   Mat15 Ji, Jj;
-  const bool want_i = jacobians != nullptr && jacobians[0] != nullptr;
-  const bool want_j = jacobians != nullptr && jacobians[1] != nullptr;
-  evaluateTangent(parameters[0], parameters[1], &r, want_i ? &Ji : nullptr, want_j ? &Jj : nullptr);
-  Eigen::Map<Eigen::Matrix<double, 15, 1>> out(residuals);
-  out = sqrt_info_ * r;
-  if (want_i) {
-    const Eigen::Matrix<double, 15, 15, Eigen::RowMajor> W = sqrt_info_ * Ji;
-    kManifold.liftJacobian(parameters[0], W.data(), 15, jacobians[0]);
-  }
-  if (want_j) {
-    const Eigen::Matrix<double, 15, 15, Eigen::RowMajor> W = sqrt_info_ * Jj;
-    kManifold.liftJacobian(parameters[1], W.data(), 15, jacobians[1]);
-  }
-  return r.allFinite();
+  evaluateTangent(parameters[0], parameters[1], &r, &Ji, &Jj);
+  Eigen::Map<Eigen::Matrix<double, 15, 1>>(cache_.residuals()) = sqrt_info_ * r;
+  double** J = cache_.jacobians();
+  const Eigen::Matrix<double, 15, 15, Eigen::RowMajor> Wi = sqrt_info_ * Ji;
+  kManifold.liftJacobian(parameters[0], Wi.data(), 15, J[0]);
+  const Eigen::Matrix<double, 15, 15, Eigen::RowMajor> Wj = sqrt_info_ * Jj;
+  kManifold.liftJacobian(parameters[1], Wj.data(), 15, J[1]);
+  if (!r.allFinite()) return false;
+  cache_.store(parameters, residuals, jacobians);
+  return true;
 }
 
 BiasRandomWalkFactor::BiasRandomWalkFactor(const ImuNoise& noise, double dt)

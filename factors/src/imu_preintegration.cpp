@@ -70,7 +70,10 @@ void propagateDeltas(const PreintegrationOptions& options, const Vec3& b_g_lin, 
     const double sa2 = options.noise.acc_noise_density * options.noise.acc_noise_density / dt;
     Eigen::Matrix<double, 6, 1> q;
     q << sg2, sg2, sg2, sa2, sa2, sa2;
-    d.cov = A * d.cov * A.transpose() + B * q.asDiagonal() * B.transpose();
+    // Coefficient-based products: at 9 x 9 Eigen's blocked GEMM path costs several times more.
+    const Mat9 AC = A.lazyProduct(d.cov);
+    const Eigen::Matrix<double, 9, 6> Bq = B * q.asDiagonal();
+    d.cov = AC.lazyProduct(A.transpose()) + Bq.lazyProduct(B.transpose());
   }
 
   // Bias Jacobians (Forster appendix B) w.r.t. IMU-frame biases: dω_b/db_g = df_b/db_a = -R_b_imu.

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <tuple>
 
 #include "factor_test_utils.hpp"
 #include "proprio/core/error.hpp"
@@ -109,6 +110,40 @@ TEST(FactorJacobians, ImuFactorResidualIsZeroOnTheTruth) {
   EXPECT_LT(r.segment<6>(9).norm(), 1e-15);
 }
 
+// Memoised evaluations (evaluation_cache.hpp) equal fresh ones, and refresh() drops the memo.
+TEST(FactorJacobians, ImuFactorMemoIsExact) {
+  Fixture f;
+  ImuFactor factor(&f.pre);
+  std::mt19937 rng(39);
+  double x1[kStateSize], x2[kStateSize], x3[kStateSize];
+  packState(randomState(rng), x1);
+  packState(randomState(rng), x2);
+  packState(randomState(rng), x3);
+  auto eval = [](const ImuFactor& c, const double* xi, const double* xj, bool with_jacobian) {
+    Eigen::VectorXd r(15);
+    RowMajorMatrix Ji = RowMajorMatrix::Zero(15, kStateSize), Jj = RowMajorMatrix::Zero(15, kStateSize);
+    double* jac[] = {Ji.data(), Jj.data()};
+    const double* p[] = {xi, xj};
+    EXPECT_TRUE(c.Evaluate(p, r.data(), with_jacobian ? jac : nullptr));
+    return std::make_tuple(r, Ji, Jj);
+  };
+  const auto a = eval(factor, x1, x2, false);
+  const auto b = eval(factor, x1, x2, true);
+  const auto c = eval(factor, x1, x3, true);  // one block changed
+  const auto b_again = eval(factor, x1, x2, true);
+  const ImuFactor fresh(&f.pre);
+  EXPECT_EQ(std::get<0>(a), std::get<0>(b));
+  EXPECT_EQ(b, eval(fresh, x1, x2, true));
+  EXPECT_EQ(c, eval(fresh, x1, x3, true));
+  EXPECT_EQ(b_again, b);
+  // Re-integration about another bias changes the deltas; refresh() must drop the memo.
+  f.pre.reintegrate(f.pre.biasGyroLin() + Vec3(0.01, 0.0, 0.0), f.pre.biasAccLin());
+  factor.refresh();
+  const ImuFactor fresh2(&f.pre);
+  EXPECT_NE(std::get<0>(eval(factor, x1, x2, true)), std::get<0>(b));
+  EXPECT_EQ(eval(factor, x1, x2, true), eval(fresh2, x1, x2, true));
+}
+
 TEST(FactorJacobians, BiasRandomWalkFactor) {
   ImuNoise noise;
   const BiasRandomWalkFactor factor(noise, 0.05);
@@ -157,10 +192,7 @@ TEST(FactorJacobians, StateAndPartialPriors) {
   EXPECT_THROW(makeStatePrior(&kStateManifold, NavBiasState{}, StatePriorSigmas{}), InputError);
 }
 
-std::unique_ptr<LegVelocityFactor> legFactor(const Fixture& f, RobustLoss loss, std::mt19937& rng) {
-  LegOdometryFactorOptions lo;
-  lo.loss = loss;
-  lo.loss_scale = 1.0;
+std::unique_ptr<LegVelocityFactor> legFactor(const Fixture& f, const LegOdometryFactorOptions& lo, std::mt19937& rng) {
   auto factor = std::make_unique<LegVelocityFactor>(lo, f.options.g_w, f.pre.biasGyroLin(), f.pre.biasAccLin());
   // Samples along the interval: deltas of partial preintegrations.
   ImuPreintegration partial(&f.options, f.pre.biasGyroLin(), f.pre.biasAccLin());
@@ -173,22 +205,146 @@ std::unique_ptr<LegVelocityFactor> legFactor(const Fixture& f, RobustLoss loss, 
   return factor;
 }
 
+std::unique_ptr<LegVelocityFactor> legFactor(const Fixture& f, RobustLoss loss, std::mt19937& rng) {
+  LegOdometryFactorOptions lo;
+  lo.loss = loss;
+  lo.loss_scale = 1.0;
+  return legFactor(f, lo, rng);
+}
+
+// The per-sample form (3 N rows) as a Ceres cost function, for GradientChecker.
+class PerSampleLegCost final : public ceres::CostFunction {
+ public:
+  explicit PerSampleLegCost(const LegVelocityFactor* f) : f_(f) {
+    mutable_parameter_block_sizes()->push_back(kStateSize);
+    set_num_residuals(3 * static_cast<int>(f->numSamples()));
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    if (jacobians == nullptr || jacobians[0] == nullptr) {
+      f_->evaluateSamples(parameters[0], residuals, nullptr);
+      return true;
+    }
+    RowMajorMatrix Jt(num_residuals(), kTangentSize);
+    f_->evaluateSamples(parameters[0], residuals, Jt.data());
+    kStateManifold.liftJacobian(parameters[0], Jt.data(), num_residuals(), jacobians[0]);
+    return true;
+  }
+
+ private:
+  const LegVelocityFactor* f_;
+};
+
+/// Residual and tangent Jacobian of a one-block cost function at x.
+void evaluateTangent(const ceres::CostFunction& cost, const double* x, Eigen::VectorXd& r, RowMajorMatrix& Jt) {
+  const int m = cost.num_residuals();
+  r.resize(m);
+  RowMajorMatrix Ja(m, kStateSize), P(kStateSize, kTangentSize);
+  double* jac[] = {Ja.data()};
+  const double* p[] = {x};
+  ASSERT_TRUE(cost.Evaluate(p, r.data(), jac));
+  kStateManifold.PlusJacobian(x, P.data());
+  Jt = Ja * P;
+}
+
 TEST(FactorJacobians, LegVelocityFactorWithoutLoss) {
   Fixture f;
   std::mt19937 rng(34);
   const auto factor = legFactor(f, RobustLoss::kNone, rng);
-  EXPECT_EQ(factor->num_residuals(), 15);
+  EXPECT_EQ(factor->numSamples(), 5u);
+  EXPECT_EQ(factor->num_residuals(), LegVelocityFactor::kCompressedResiduals);
+  const PerSampleLegCost per_sample(factor.get());
+  EXPECT_EQ(per_sample.num_residuals(), 15);
   for (int trial = 0; trial < 20; ++trial) {
     NavBiasState s = randomState(rng);
     s.b_g = f.pre.biasGyroLin() + randomVec(rng, 0.01);
     double x[kStateSize];
     packState(s, x);
-    expectJacobiansCorrect(*factor, {x}, 1e-5);
+    expectJacobiansCorrect(per_sample, {x}, 1e-5);
   }
 }
 
-// With a robust loss the factor returns Ceres' corrected residual and Jacobian; the correct
-// property is Jᵀ r = ∇ ½ Σ ρ(|e_k|²), checked numerically along the tangent.
+// The compressed rows have the cost, gradient and Gauss-Newton matrix of the per-sample rows
+// (leg_odometry_factor.hpp), with and without a robust loss, and also when the samples do not
+// observe every direction (one sample: rank 3 of 12).
+TEST(FactorJacobians, LegVelocityCompressionKeepsCostGradientAndGaussNewtonMatrix) {
+  Fixture f;
+  for (RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
+    for (bool one_sample : {false, true}) {
+      for (bool isotropic : {true, false}) {  // the two ways Evaluate accumulates the Gram matrix
+        std::mt19937 rng(37);
+        std::unique_ptr<LegVelocityFactor> factor;
+        LegOdometryFactorOptions lo;
+        lo.loss = loss;
+        lo.loss_scale = 1.0;
+        if (!isotropic) lo.sigma_v = Vec3(0.05, 0.08, 0.12);
+        if (one_sample) {
+          factor = std::make_unique<LegVelocityFactor>(lo, f.options.g_w, f.pre.biasGyroLin(), f.pre.biasAccLin());
+          factor->addSample(f.pre.deltaTime(), f.pre.deltas(), randomVec(rng, 0.5), 0.7);
+        } else {
+          factor = legFactor(f, lo, rng);
+        }
+        const PerSampleLegCost per_sample(factor.get());
+        for (int trial = 0; trial < 10; ++trial) {
+          SCOPED_TRACE(robustLossName(loss) + (one_sample ? " one sample" : " five samples") +
+                       (isotropic ? " isotropic" : " anisotropic") + " trial " + std::to_string(trial));
+          NavBiasState s = randomState(rng);
+          s.b_g = f.pre.biasGyroLin() + randomVec(rng, 0.01);
+          double x[kStateSize];
+          packState(s, x);
+          Eigen::VectorXd e, rc;
+          RowMajorMatrix A, Jc;
+          evaluateTangent(per_sample, x, e, A);
+          evaluateTangent(*factor, x, rc, Jc);
+          const Eigen::MatrixXd H = A.transpose() * A, Hc = Jc.transpose() * Jc;
+          const Eigen::VectorXd g = A.transpose() * e, gc = Jc.transpose() * rc;
+          EXPECT_LT((Hc - H).norm(), 1e-10 * H.norm());
+          EXPECT_LT((gc - g).norm(), 1e-12 * std::sqrt(H.norm() * e.squaredNorm()));
+          EXPECT_NEAR(rc.squaredNorm(), e.squaredNorm(), 1e-12 * e.squaredNorm());
+          EXPECT_EQ(Jc.col(kDP).norm() + Jc.col(kDP + 1).norm() + Jc.col(kDP + 2).norm(), 0.0);
+          EXPECT_GT(H.norm(), 1e-3);  // not trivially zero
+        }
+      }
+    }
+  }
+}
+
+// Memoised evaluations equal fresh ones; changing a sample's weight drops the memo.
+TEST(FactorJacobians, LegVelocityFactorMemoIsExact) {
+  Fixture f;
+  std::mt19937 rng(38);
+  const auto factor = legFactor(f, RobustLoss::kCauchy, rng);
+  std::mt19937 rng_same(38);
+  const auto fresh = legFactor(f, RobustLoss::kCauchy, rng_same);
+  double x1[kStateSize], x2[kStateSize];
+  packState(randomState(rng), x1);
+  packState(randomState(rng), x2);
+  auto eval = [](const LegVelocityFactor& c, const double* x, bool with_jacobian) {
+    Eigen::VectorXd r(c.num_residuals());
+    RowMajorMatrix J = RowMajorMatrix::Zero(c.num_residuals(), kStateSize);
+    double* jac[] = {J.data()};
+    const double* p[] = {x};
+    EXPECT_TRUE(c.Evaluate(p, r.data(), with_jacobian ? jac : nullptr));
+    return std::make_pair(r, J);
+  };
+  const auto a1 = eval(*factor, x1, false);  // residuals only, then the Jacobian at the same point
+  const auto b1 = eval(*factor, x1, true);
+  const auto a2 = eval(*factor, x2, true);
+  const auto b1_again = eval(*factor, x1, true);
+  EXPECT_EQ(a1.first, b1.first);
+  EXPECT_EQ(b1.first, eval(*fresh, x1, true).first);
+  EXPECT_EQ(b1.second, eval(*fresh, x1, true).second);
+  EXPECT_EQ(b1_again.first, b1.first);
+  EXPECT_EQ(b1_again.second, b1.second);
+  EXPECT_EQ(a2.first, eval(*fresh, x2, true).first);
+  factor->sample(2).weight *= 0.5;
+  fresh->sample(2).weight *= 0.5;
+  const auto c1 = eval(*factor, x1, true);
+  EXPECT_NE(c1.first, b1.first);
+  EXPECT_EQ(c1.first, eval(*fresh, x1, true).first);
+}
+
+// With a robust loss the factor returns Ceres' corrected residual and Jacobian (compressed); the
+// correct property is Jᵀ r = ∇ ½ Σ ρ(|e_k|²), checked numerically along the tangent.
 TEST(FactorJacobians, LegVelocityFactorRobustGradient) {
   Fixture f;
   for (RobustLoss loss : {RobustLoss::kHuber, RobustLoss::kCauchy}) {
@@ -199,9 +355,8 @@ TEST(FactorJacobians, LegVelocityFactorRobustGradient) {
     const auto plain_same = legFactor(f, RobustLoss::kNone, rng2);
     const auto rho = makeLoss(loss, 1.0);
     auto robustCost = [&](const double* x) {
-      Eigen::VectorXd e(plain_same->num_residuals());
-      const double* p[] = {x};
-      plain_same->Evaluate(p, e.data(), nullptr);
+      Eigen::VectorXd e(3 * static_cast<int>(plain_same->numSamples()));
+      plain_same->evaluateSamples(x, e.data(), nullptr);
       double c = 0.0;
       for (int k = 0; k < e.size() / 3; ++k) {
         double out[3];

@@ -9,7 +9,8 @@
 // with the first-order bias-corrected deltas of ImuPreintegration, whitened by L⁻¹ where
 // L Lᵀ = blockdiag(Σ_preint, σ_bg,rw² Δt I, σ_ba,rw² Δt I). Parameter blocks: the two 16-double
 // state blocks of state_manifold.hpp. Jacobians are analytic (Forster appendix) and lifted to the
-// ambient block with StateManifold::liftJacobian.
+// ambient block with StateManifold::liftJacobian. Each evaluation computes both Jacobians and is
+// memoised (evaluation_cache.hpp; not thread-safe for concurrent evaluation of one factor).
 //
 // BiasRandomWalkFactor residual (6): [b_gj - b_gi; b_aj - b_ai] whitened by the random-walk
 // covariance over Δt. Use it between states that have no IMU factor (the IMU factor already
@@ -18,6 +19,7 @@
 
 #include <ceres/sized_cost_function.h>
 
+#include "proprio/factors/evaluation_cache.hpp"
 #include "proprio/factors/imu_preintegration.hpp"
 #include "proprio/factors/state_manifold.hpp"
 
@@ -27,7 +29,8 @@ using Mat15 = Eigen::Matrix<double, 15, 15>;
 
 class ImuFactor final : public ceres::SizedCostFunction<15, kStateSize, kStateSize> {
  public:
-  /// `preintegration` must outlive the factor; call refresh() after it is re-integrated.
+  /// `preintegration` must outlive the factor; call refresh() after it is re-integrated (this
+  /// also drops the memoised evaluation).
   explicit ImuFactor(const ImuPreintegration* preintegration);
   void refresh();
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
@@ -42,6 +45,7 @@ class ImuFactor final : public ceres::SizedCostFunction<15, kStateSize, kStateSi
  private:
   const ImuPreintegration* pre_;
   Mat15 sqrt_info_;
+  mutable EvaluationCache cache_;
 };
 
 class BiasRandomWalkFactor final : public ceres::SizedCostFunction<6, kStateSize, kStateSize> {
