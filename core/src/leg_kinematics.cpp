@@ -165,56 +165,13 @@ void legBiasTorquesFromKinematics(const Leg& leg, const LegWorkspace& fk, const 
              omega.data(), domega.data(), acc.data(), force.data(), moment.data(), h_out, nullptr, nullptr);
 }
 
-Vec3 grfFromTorques3(const Mat3& J_b_foot, const Vec3& tau_leg, const Vec3& h_leg) {
-  const Vec3 rhs = -(tau_leg - h_leg);
-  const Vec3 c0 = J_b_foot.col(0);
-  const Vec3 c1 = J_b_foot.col(1);
-  const Vec3 c2 = J_b_foot.col(2);
-  // Well-conditioned square J: F = J^-T rhs in closed form. The columns of J^-T are
-  // (c1 x c2, c2 x c0, c0 x c1) / det J (so that c_i . F = rhs_i). "Well conditioned" is the
-  // Hadamard ratio |det J| / (|c0| |c1| |c2|) >= kGrfMinHadamardRatio, which bounds the
-  // condition number of J with its columns normalised by 3 sqrt(3) / ratio.
-  const Vec3 c12 = c1.cross(c2);
-  const double det = c0.dot(c12);
-  const double norms2 = c0.squaredNorm() * c1.squaredNorm() * c2.squaredNorm();
-  if (det * det >= kGrfMinHadamardRatio * kGrfMinHadamardRatio * norms2 && norms2 > 0.0) {
-    return (rhs[0] * c12 + rhs[1] * c2.cross(c0) + rhs[2] * c0.cross(c1)) / det;
-  }
-  // A rank-revealing solve, not LU: at a singular pose (e.g. HyQ's straight leg at q = 0, where
-  // J has an exact zero row) LU divided by a zero pivot and returned inf/NaN; the complete
-  // orthogonal decomposition returns the minimum-norm force there and the exact inverse
-  // otherwise.
-  const Mat3 Jt = J_b_foot.transpose();
-  return Eigen::CompleteOrthogonalDecomposition<Mat3>(Jt).solve(rhs);
-}
-
-Vec3 grfFromTorques(const LegJacobian& J_b_foot, const LegVectorRef& tau_leg, const LegVectorRef& h_leg) {
-  if (J_b_foot.cols() == 3) return grfFromTorques3(Mat3(J_b_foot), Vec3(tau_leg), Vec3(h_leg));
-  return grfFromTorquesCod(J_b_foot, tau_leg, h_leg);
-}
-
-Vec3 grfFromTorquesCod(const LegJacobian& J_b_foot, const LegVectorRef& tau_leg, const LegVectorRef& h_leg) {
-  const LegVector rhs = -(tau_leg - h_leg);
-  if (J_b_foot.cols() == 3) {
-    const Mat3 Jt = J_b_foot.transpose();
-    return Eigen::CompleteOrthogonalDecomposition<Mat3>(Jt).solve(Vec3(rhs));
-  }
-  using JtType = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, kMaxLegDof, 3>;
-  const JtType Jt = J_b_foot.transpose();
-  Eigen::CompleteOrthogonalDecomposition<JtType> cod(Jt);
-  return cod.solve(rhs);
-}
-
-// ----------------------------------------------------------------------------------------------
-// Three-joint fast path, two legs per call.
-// ----------------------------------------------------------------------------------------------
-
 namespace {
 
 using V = Lane2Vec3;
 using M = Lane2Mat3;
 
-// The lane operations, always inlined (the recursions are a few hundred of them on registers).
+// The lane operations of the three-joint pair path (below), always inlined (the recursions are a
+// few hundred of them on registers).
 
 [[gnu::always_inline]] inline V operator+(const V& a, const V& b) {
   V r;
@@ -229,6 +186,16 @@ using M = Lane2Mat3;
 [[gnu::always_inline]] inline V operator*(const Lane2& s, const V& a) {
   V r;
   for (int i = 0; i < 3; ++i) r[i] = s * a[i];
+  return r;
+}
+[[gnu::always_inline]] inline V operator-(const V& a) {
+  V r;
+  for (int i = 0; i < 3; ++i) r[i] = -a[i];
+  return r;
+}
+[[gnu::always_inline]] inline V operator/(const V& a, const Lane2& s) {
+  V r;
+  for (int i = 0; i < 3; ++i) r[i] = a[i] / s;
   return r;
 }
 [[gnu::always_inline]] inline V cross(const V& a, const V& b) {
@@ -267,6 +234,63 @@ const Leg& checkThreeJoints(const Leg& leg) {
 }
 
 }  // namespace
+
+namespace {
+
+Vec3 cross(const Vec3& a, const Vec3& b) { return a.cross(b); }
+double dot(const Vec3& a, const Vec3& b) { return a.dot(b); }
+
+// The closed form of grfFromTorques for a 3 x 3 J with columns c0, c1, c2 and rhs = -(tau - h),
+// for one leg (Vec3, double) or for the two legs of a pair in lanes (Lane2Vec3, Lane2; defined
+// with the pair path below): F = J^-T rhs. The columns of J^-T are (c1 x c2, c2 x c0, c0 x c1) /
+// det J (so that c_i . F = rhs_i). `ok` (per lane) tells whether J is well conditioned: Hadamard
+// ratio |det J| / (|c0| |c1| |c2|) >= kGrfMinHadamardRatio, which bounds the condition number of
+// J with its columns normalised by 3 sqrt(3) / ratio; F is meaningless where it is not.
+template <class V, class Ok>
+V grfClosedForm(const V& c0, const V& c1, const V& c2, const V& rhs, Ok& ok) {
+  const V c12 = cross(c1, c2);
+  const auto det = dot(c0, c12);
+  const auto norms2 = dot(c0, c0) * dot(c1, c1) * dot(c2, c2);
+  ok = det * det >= kGrfMinHadamardRatio * kGrfMinHadamardRatio * norms2 && norms2 > 0.0;
+  return (rhs[0] * c12 + rhs[1] * cross(c2, c0) + rhs[2] * cross(c0, c1)) / det;
+}
+
+}  // namespace
+
+Vec3 grfFromTorques3(const Mat3& J_b_foot, const Vec3& tau_leg, const Vec3& h_leg) {
+  const Vec3 rhs = -(tau_leg - h_leg);
+  bool ok = false;
+  const Vec3 F = grfClosedForm<Vec3>(J_b_foot.col(0), J_b_foot.col(1), J_b_foot.col(2), rhs, ok);
+  if (ok) return F;
+  // A rank-revealing solve, not LU: at a singular pose (e.g. HyQ's straight leg at q = 0, where
+  // J has an exact zero row) LU divided by a zero pivot and returned inf/NaN; the complete
+  // orthogonal decomposition returns the minimum-norm force there and the exact inverse
+  // otherwise.
+  const Mat3 Jt = J_b_foot.transpose();
+  return Eigen::CompleteOrthogonalDecomposition<Mat3>(Jt).solve(rhs);
+}
+
+Vec3 grfFromTorques(const LegJacobian& J_b_foot, const LegVectorRef& tau_leg, const LegVectorRef& h_leg) {
+  if (J_b_foot.cols() == 3) return grfFromTorques3(Mat3(J_b_foot), Vec3(tau_leg), Vec3(h_leg));
+  return grfFromTorquesCod(J_b_foot, tau_leg, h_leg);
+}
+
+Vec3 grfFromTorquesCod(const LegJacobian& J_b_foot, const LegVectorRef& tau_leg, const LegVectorRef& h_leg) {
+  const LegVector rhs = -(tau_leg - h_leg);
+  if (J_b_foot.cols() == 3) {
+    const Mat3 Jt = J_b_foot.transpose();
+    return Eigen::CompleteOrthogonalDecomposition<Mat3>(Jt).solve(Vec3(rhs));
+  }
+  using JtType = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, kMaxLegDof, 3>;
+  const JtType Jt = J_b_foot.transpose();
+  Eigen::CompleteOrthogonalDecomposition<JtType> cod(Jt);
+  return cod.solve(rhs);
+}
+
+// ----------------------------------------------------------------------------------------------
+// Three-joint fast path, two legs per call.
+// ----------------------------------------------------------------------------------------------
+
 
 Lane2Mat3::Lane2Mat3(const Mat3& a, const Mat3& b) {
   for (int c = 0; c < 3; ++c)
@@ -384,6 +408,22 @@ void leg3PairBiasTorques(const Leg3PairConstants& legs, const Leg3PairKinematics
   }
   h_a = Vec3(h[0][0], h[1][0], h[2][0]);
   h_b = Vec3(h[0][1], h[1][1], h[2][1]);
+}
+
+void leg3PairFootVelocities(const Leg3PairKinematics& fk, const Vec3& qd_a, const Vec3& qd_b, Vec3& v_a, Vec3& v_b) {
+  const V v = Lane2(qd_a[0], qd_b[0]) * fk.J_b_foot[0] + Lane2(qd_a[1], qd_b[1]) * fk.J_b_foot[1] +
+              Lane2(qd_a[2], qd_b[2]) * fk.J_b_foot[2];
+  v_a = v.lane(0);
+  v_b = v.lane(1);
+}
+
+void leg3PairGroundReactionForces(const Leg3PairKinematics& fk, const Vec3& tau_a, const Vec3& tau_b, const Vec3& h_a,
+                                  const Vec3& h_b, Vec3& F_a, Vec3& F_b) {
+  const V rhs = -(V(tau_a, tau_b) - V(h_a, h_b));
+  Eigen::Array<bool, 2, 1> ok;
+  const V F = grfClosedForm<V>(fk.J_b_foot[0], fk.J_b_foot[1], fk.J_b_foot[2], rhs, ok);
+  F_a = ok[0] ? F.lane(0) : grfFromTorques3(fk.jacobian(0), tau_a, h_a);
+  F_b = ok[1] ? F.lane(1) : grfFromTorques3(fk.jacobian(1), tau_b, h_b);
 }
 
 }  // namespace proprio

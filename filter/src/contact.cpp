@@ -54,13 +54,13 @@ void ContactDetector::update(double t, const LegVectorRef& q, const LegVectorRef
     own_kin_.update(q);
     kin = &own_kin_;
   }
-  kin->updateBiasTorques(qd, omega_b, g_b);
+  kin->updateDynamics(qd, tau, omega_b, g_b);
   const double on = epsilon_ + 0.5 * options_.hysteresis_n;
   const double off = epsilon_ - 0.5 * options_.hysteresis_n;
   for (int i = 0; i < model_->numLegs(); ++i) {
     const auto k = static_cast<std::size_t>(i);
     LegContact& c = legs_[k];
-    c.F_b_foot = kin->groundReactionForce(i, tau);
+    c.F_b_foot = kin->groundReactionForce(i);
     c.force_norm = c.F_b_foot.norm();
     // Eq. (4), with optional hysteresis (on/off thresholds) and dwell time.
     bool want = c.alpha ? (c.force_norm > off) : (c.force_norm > on);

@@ -33,9 +33,7 @@ void LegKinematicsCache::update(const LegVectorRef& q) {
     Slot& b = slots_[static_cast<std::size_t>(pr.leg_b)];
     leg3PairForwardKinematics(pr.constants, q.segment<3>(a.first_joint), q.segment<3>(b.first_joint), pr.fk);
     a.p = pr.fk.footPosition(0);
-    a.J3 = pr.fk.jacobian(0);
     b.p = pr.fk.footPosition(1);
-    b.J3 = pr.fk.jacobian(1);
   }
   for (std::size_t k = 0; k < slots_.size(); ++k) {
     Slot& s = slots_[k];
@@ -44,13 +42,16 @@ void LegKinematicsCache::update(const LegVectorRef& q) {
   }
 }
 
-void LegKinematicsCache::updateBiasTorques(const LegVectorRef& qd, const Vec3& omega_b, const Vec3& g_b) {
+void LegKinematicsCache::updateDynamics(const LegVectorRef& qd, const LegVectorRef& tau, const Vec3& omega_b,
+                                        const Vec3& g_b) {
   for (const Pair& pr : pairs_) {
     Slot& a = slots_[static_cast<std::size_t>(pr.leg_a)];
     Slot& b = slots_[static_cast<std::size_t>(pr.leg_b)];
     Vec3 h_a, h_b;
     leg3PairBiasTorques(pr.constants, pr.fk, qd.segment<3>(a.first_joint), qd.segment<3>(b.first_joint), omega_b,
                         g_b, h_a, h_b);
+    leg3PairGroundReactionForces(pr.fk, tau.segment<3>(a.first_joint), tau.segment<3>(b.first_joint), h_a, h_b, a.F,
+                                 b.F);
     a.h = h_a;
     b.h = h_b;
   }
@@ -58,21 +59,24 @@ void LegKinematicsCache::updateBiasTorques(const LegVectorRef& qd, const Vec3& o
     Slot& s = slots_[k];
     if (s.fast) continue;
     legBiasTorquesFromKinematics(model_->legs()[k], ws_[k], qd.segment(s.first_joint, s.dof), omega_b, g_b, s.h);
+    s.F = grfFromTorques(J_[k], tau.segment(s.first_joint, s.dof), s.h);
   }
 }
 
-Vec3 LegKinematicsCache::groundReactionForce(int leg, const LegVectorRef& tau) const {
-  const auto k = static_cast<std::size_t>(leg);
-  const Slot& s = slots_[k];
-  if (s.fast) return grfFromTorques3(s.J3, Vec3(tau.segment<3>(s.first_joint)), Vec3(s.h));
-  return grfFromTorques(J_[k], tau.segment(s.first_joint, s.dof), s.h);
-}
-
-Vec3 LegKinematicsCache::baseVelocity(int leg, const LegVectorRef& qd, const Vec3& omega_b) const {
-  const auto k = static_cast<std::size_t>(leg);
-  const Slot& s = slots_[k];
-  if (s.fast) return legBaseVelocity(s.J3, s.p, Vec3(qd.segment<3>(s.first_joint)), omega_b);
-  return legBaseVelocity(J_[k], s.p, qd.segment(s.first_joint, s.dof), omega_b);
+void LegKinematicsCache::updateBaseVelocities(const LegVectorRef& qd, const Vec3& omega_b) {
+  for (const Pair& pr : pairs_) {
+    Slot& a = slots_[static_cast<std::size_t>(pr.leg_a)];
+    Slot& b = slots_[static_cast<std::size_t>(pr.leg_b)];
+    Vec3 v_foot_a, v_foot_b;
+    leg3PairFootVelocities(pr.fk, qd.segment<3>(a.first_joint), qd.segment<3>(b.first_joint), v_foot_a, v_foot_b);
+    a.v = legBaseVelocityFromFoot(v_foot_a, a.p, omega_b);
+    b.v = legBaseVelocityFromFoot(v_foot_b, b.p, omega_b);
+  }
+  for (std::size_t k = 0; k < slots_.size(); ++k) {
+    Slot& s = slots_[k];
+    if (s.fast) continue;
+    s.v = legBaseVelocity(J_[k], s.p, qd.segment(s.first_joint, s.dof), omega_b);
+  }
 }
 
 }  // namespace proprio::filter

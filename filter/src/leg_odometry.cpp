@@ -35,17 +35,18 @@ LegOdometry::LegOdometry(const RobotModel& model) : model_(&model), own_kin_(mod
 }
 
 bool LegOdometry::update(const LegVectorRef& q, const LegVectorRef& qd, const Vec3& omega_b, const bool* stance,
-                         const LegKinematicsCache* kin) {
+                         LegKinematicsCache* kin) {
   if (kin == nullptr) {
     own_kin_.update(q);
     kin = &own_kin_;
   }
+  kin->updateBaseVelocities(qd, omega_b);
   Vec3 sum = Vec3::Zero();
   int n = 0;
   for (int i = 0; i < model_->numLegs(); ++i) {
     const auto k = static_cast<std::size_t>(i);
     p_foot_[k] = kin->footPosition(i);
-    v_leg_[k] = kin->baseVelocity(i, qd, omega_b);
+    v_leg_[k] = kin->baseVelocity(i);
     if (stance[k]) {
       sum += v_leg_[k];
       ++n;

@@ -8,7 +8,8 @@
 //       far-from-orthogonal, det < 0 and det = 0 matrices;
 //   (d) the three-joint pair path (leg3PairForwardKinematics, leg3PairBiasTorques) against
 //       legForwardKinematics and legBiasTorques on every three-joint leg of the robots in code,
-//       paired with itself and with every other three-joint leg (also of another robot), and
+//       paired with itself and with every other three-joint leg (also of another robot), with
+//       the pair's foot velocities and GRFs (and their per-lane fallback at a singular J), and
 //       grfFromTorques3 (fixed size) against grfFromTorques.
 #include <gtest/gtest.h>
 
@@ -167,11 +168,46 @@ TEST(FastPaths, ThreeJointPairMatchesGeneralKinematicsAndBiasTorques) {
           EXPECT_EQ(grfFromTorques3(J, tau, h[lane]), grfFromTorques(LegJacobian(J), tau, h[lane]));
           ++cases;
         }
+        // Foot velocities and GRFs of both lanes against the one-leg functions.
+        Vec3 v_a, v_b, F_a, F_b;
+        leg3PairFootVelocities(fk, qd_a, qd_b, v_a, v_b);
+        const Vec3 tau_a = random3(50.0), tau_b = random3(50.0);
+        leg3PairGroundReactionForces(fk, tau_a, tau_b, h_a, h_b, F_a, F_b);
+        const Vec3 v_lane[2] = {v_a, v_b}, F_lane[2] = {F_a, F_b}, tau_lane[2] = {tau_a, tau_b};
+        for (int lane = 0; lane < 2; ++lane) {
+          const Vec3 v_ref = footVelocity(*leg[lane], q[lane], qd[lane]);
+          EXPECT_LE((v_lane[lane] - v_ref).norm(), 1e-12 * v_ref.norm());
+          const Vec3 F_ref = grfFromTorques3(fk.jacobian(lane), tau_lane[lane], h[lane]);
+          EXPECT_LE((F_lane[lane] - F_ref).norm(), 1e-14 * F_ref.norm());
+        }
       }
     }
   }
   EXPECT_EQ(cases, 11 * 11 * 10 * 2);
   std::printf("three-joint pair path: worst relative difference h %.2e, J %.2e\n", worst_h, worst_J);
+}
+
+TEST(FastPaths, ThreeJointPairGrfFallsBackPerLane) {
+  // HyQ's straight leg (q = 0: J has a zero row) in one lane, a bent leg in the other: the
+  // singular lane takes grfFromTorques3's decomposition (finite, minimum norm), the other the
+  // closed form, each equal to the one-leg function.
+  const RobotModel hyq = test::hyq().build();
+  const Leg3PairConstants pair(hyq.leg(0), hyq.leg(1));
+  const Vec3 q_bent(0.1, 0.7, -1.4);
+  for (int singular_lane = 0; singular_lane < 2; ++singular_lane) {
+    const Vec3 q_a = singular_lane == 0 ? Vec3::Zero() : q_bent;
+    const Vec3 q_b = singular_lane == 1 ? Vec3::Zero() : q_bent;
+    Leg3PairKinematics fk;
+    leg3PairForwardKinematics(pair, q_a, q_b, fk);
+    const Vec3 tau_a(10.0, -20.0, 5.0), tau_b(-3.0, 40.0, 12.0), h_a(1.0, 2.0, -3.0), h_b(0.5, -1.0, 2.0);
+    Vec3 F_a, F_b;
+    leg3PairGroundReactionForces(fk, tau_a, tau_b, h_a, h_b, F_a, F_b);
+    ASSERT_TRUE(F_a.allFinite() && F_b.allFinite());
+    EXPECT_EQ(F_a, grfFromTorques3(fk.jacobian(0), tau_a, h_a));
+    EXPECT_EQ(F_b, grfFromTorques3(fk.jacobian(1), tau_b, h_b));
+    const Mat3 J_singular = fk.jacobian(singular_lane);
+    EXPECT_LT(std::abs(J_singular.determinant()), 1e-12);
+  }
 }
 
 TEST(FastPaths, ThreeJointPairRejectsOtherLegs) {

@@ -190,4 +190,12 @@ void leg3PairForwardKinematics(const Leg3PairConstants& legs, const Vec3& q_a, c
 void leg3PairBiasTorques(const Leg3PairConstants& legs, const Leg3PairKinematics& fk, const Vec3& qd_a,
                          const Vec3& qd_b, const Vec3& omega_b, const Vec3& g_b, Vec3& h_a, Vec3& h_b);
 
+/// v_b_foot = J_b_foot qd [m/s] (footVelocity) for a pair on its forward kinematics fk.
+void leg3PairFootVelocities(const Leg3PairKinematics& fk, const Vec3& qd_a, const Vec3& qd_b, Vec3& v_a, Vec3& v_b);
+
+/// grfFromTorques3 for a pair on its forward kinematics fk: F = -(J^T)^-1 (tau - h) [N] per leg,
+/// the closed form in lanes (the same function as grfFromTorques3's), its fallback per leg.
+void leg3PairGroundReactionForces(const Leg3PairKinematics& fk, const Vec3& tau_a, const Vec3& tau_b, const Vec3& h_a,
+                                  const Vec3& h_b, Vec3& F_a, Vec3& F_b);
+
 }  // namespace proprio

@@ -21,32 +21,34 @@ class LegKinematicsCache {
   /// Forward kinematics of every leg; q in the model's joint order.
   void update(const LegVectorRef& q);
 
-  /// The paper's h_l of every leg (core legBiasTorques: qdd = 0, base rotating at omega_b
-  /// [rad/s], gravity g_b in the base frame [m/s^2]) at the q of the last update(); qd in the
-  /// model's joint order. Read them with biasTorques().
-  void updateBiasTorques(const LegVectorRef& qd, const Vec3& omega_b, const Vec3& g_b);
+  /// The paper's h_l and eq. (3) without alpha, F_b_foot = -(J^T)^-1 (tau_l - h_l) [N] (base frame,
+  /// core grfFromTorques), of every leg at the q of the last update(): h with qdd = 0, the base
+  /// rotating at omega_b [rad/s] and gravity g_b in the base frame [m/s^2] (core legBiasTorques).
+  /// qd, tau in the model's joint order. Read them with biasTorques() and groundReactionForce().
+  void updateDynamics(const LegVectorRef& qd, const LegVectorRef& tau, const Vec3& omega_b, const Vec3& g_b);
 
   const Vec3& footPosition(int leg) const { return slots_[static_cast<std::size_t>(leg)].p; }
-  /// h_l of the last updateBiasTorques() [N m] (leg.dof entries).
+  /// h_l of the last updateDynamics() [N m] (leg.dof entries).
   const LegVector& biasTorques(int leg) const { return slots_[static_cast<std::size_t>(leg)].h; }
+  /// F_b_foot of the last updateDynamics() [N].
+  const Vec3& groundReactionForce(int leg) const { return slots_[static_cast<std::size_t>(leg)].F; }
 
-  /// Eq. (3) without alpha: F_b_foot = -(J^T)^-1 (tau_l - h_l) [N], base frame (core
-  /// grfFromTorques), with J of the last update() and h of the last updateBiasTorques(); tau in
-  /// the model's joint order (the leg's own entries are used).
-  Vec3 groundReactionForce(int leg, const LegVectorRef& tau) const;
-
-  /// Eq. (8) for one leg at the q of the last update(): v_b^l = -(J_b_foot qd_l + omega_b x
-  /// p_b_foot) [m/s] (legBaseVelocity, leg_odometry.hpp); qd in the model's joint order.
-  Vec3 baseVelocity(int leg, const LegVectorRef& qd, const Vec3& omega_b) const;
+  /// Eq. (8) per leg at the q of the last update(): v_b^l = -(J_b_foot qd_l + omega_b x p_b_foot)
+  /// [m/s] (legBaseVelocity, leg_odometry.hpp); qd in the model's joint order. Read them with
+  /// baseVelocity().
+  void updateBaseVelocities(const LegVectorRef& qd, const Vec3& omega_b);
+  /// v_b^l of the last updateBaseVelocities() [m/s].
+  const Vec3& baseVelocity(int leg) const { return slots_[static_cast<std::size_t>(leg)].v; }
 
  private:
   struct Slot {  ///< one leg
     int first_joint = 0;
     int dof = 0;
-    bool fast = false;  ///< three-joint leg: in a Pair, J in J3
-    Vec3 p = Vec3::Zero();
-    Mat3 J3 = Mat3::Zero();
+    bool fast = false;  ///< three-joint leg: in a Pair
+    Vec3 p = Vec3::Zero();  ///< p_b_foot
     LegVector h;
+    Vec3 F = Vec3::Zero();  ///< F_b_foot
+    Vec3 v = Vec3::Zero();  ///< v_b^l
   };
   struct Pair {
     int leg_a, leg_b;  ///< model leg indices (equal for a leg paired with itself)
@@ -56,7 +58,7 @@ class LegKinematicsCache {
   const RobotModel* model_;
   std::vector<Slot> slots_;
   std::vector<Pair> pairs_;
-  std::vector<LegJacobian> J_;    ///< general legs: foot Jacobians
+  std::vector<LegJacobian> J_;    ///< general legs: foot Jacobians (three-joint legs: in Pair::fk)
   std::vector<LegWorkspace> ws_;  ///< general legs: forward-kinematics workspaces
 };
 

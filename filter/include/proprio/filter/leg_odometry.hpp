@@ -46,9 +46,10 @@ inline Vec3 legBaseVelocity(const LegJacobian& J_b_foot, const Vec3& p_b_foot, c
                             const Vec3& omega_b) {
   return -(J_b_foot * qd_leg + omega_b.cross(p_b_foot));
 }
-/// The same for a three-joint leg in fixed-size types.
-inline Vec3 legBaseVelocity(const Mat3& J_b_foot, const Vec3& p_b_foot, const Vec3& qd_leg, const Vec3& omega_b) {
-  return -(J_b_foot * qd_leg + omega_b.cross(p_b_foot));
+/// The same from the foot velocity relative to the base, v_b_foot = J_b_foot qd_leg [m/s]:
+/// -(v_b_foot + omega_b x p_b_foot).
+inline Vec3 legBaseVelocityFromFoot(const Vec3& v_b_foot, const Vec3& p_b_foot, const Vec3& omega_b) {
+  return -(v_b_foot + omega_b.cross(p_b_foot));
 }
 
 /// Eq. (8) over all legs of a model.
@@ -58,9 +59,10 @@ class LegOdometry {
 
   /// Computes every leg's v_b^l (also of swing legs, for logging) and the stance average.
   /// `stance` holds one flag per leg (model order, numLegs() entries). Returns true when n_s > 0.
-  /// `kin` (optional) holds the foot kinematics at this q, computed here when null.
+  /// `kin` (optional) holds the foot kinematics at this q (computed here when null) and receives
+  /// the per-leg velocities.
   bool update(const LegVectorRef& q, const LegVectorRef& qd, const Vec3& omega_b, const bool* stance,
-              const LegKinematicsCache* kin = nullptr);
+              LegKinematicsCache* kin = nullptr);
 
   /// Average base velocity over the stance legs [m/s], base frame; zero when n_s = 0.
   const Vec3& velocity() const { return v_b_; }
