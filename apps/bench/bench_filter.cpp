@@ -1,7 +1,8 @@
 // ProprioFilter::update: the whole per-sample pipeline (GRF + contact + leg odometry + NLO + XKF +
-// LTV KF) on a simulated HyQ trot (noisy KVH data), and its components alone. Target: <= 2 us per
-// 1 kHz sample (>= 500x real time). For context, the IIT offline benchmark reports 10 us per update
-// for MUSE and 20 us for an invariant EKF.
+// LTV KF) on a simulated HyQ trot (noisy KVH data), and its components alone (the core functions
+// both by the general per-leg path and by the three-joint pair path the filter uses). Target:
+// <= 2 us per 1 kHz sample (>= 500x real time). For context, the IIT offline benchmark reports
+// 10 us per update for MUSE and 20 us for an invariant EKF.
 #include <benchmark/benchmark.h>
 
 #include <memory>
@@ -185,6 +186,52 @@ void BM_CoreBiasTorquesFromKinematics4Legs(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_CoreBiasTorquesFromKinematics4Legs);
+
+// What the filter calls for HyQ's three-joint legs: the pair path (two legs per call in SIMD lanes).
+void BM_CoreLeg3PairKinematics4Legs(benchmark::State& state) {
+  const Log& log = trotLog();
+  const RobotModel& m = *log.dataset.robot;
+  const Leg3PairConstants front(m.leg(0), m.leg(1)), hind(m.leg(2), m.leg(3));
+  Leg3PairKinematics fk_front, fk_hind;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto& q = log.inputs[k].q;
+    leg3PairForwardKinematics(front, q.segment<3>(0), q.segment<3>(3), fk_front);
+    leg3PairForwardKinematics(hind, q.segment<3>(6), q.segment<3>(9), fk_hind);
+    benchmark::DoNotOptimize(fk_front.p_b_foot[0].data());
+    benchmark::DoNotOptimize(fk_hind.p_b_foot[0].data());
+    if (++k == log.inputs.size()) k = 0;
+  }
+}
+BENCHMARK(BM_CoreLeg3PairKinematics4Legs);
+
+// h and the GRF of four legs by the pair path, on forward kinematics computed outside the loop.
+void BM_CoreLeg3PairBiasTorquesAndGrf4Legs(benchmark::State& state) {
+  const Log& log = trotLog();
+  const RobotModel& m = *log.dataset.robot;
+  const Leg3PairConstants front(m.leg(0), m.leg(1)), hind(m.leg(2), m.leg(3));
+  constexpr std::size_t kSamples = 256;
+  std::vector<Leg3PairKinematics> fk_front(kSamples), fk_hind(kSamples);
+  for (std::size_t k = 0; k < kSamples; ++k) {
+    const auto& q = log.inputs[k].q;
+    leg3PairForwardKinematics(front, q.segment<3>(0), q.segment<3>(3), fk_front[k]);
+    leg3PairForwardKinematics(hind, q.segment<3>(6), q.segment<3>(9), fk_hind[k]);
+  }
+  const Vec3 g_b(0, 0, -kStandardGravity);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto& in = log.inputs[k];
+    Vec3 h[4], F[4];
+    leg3PairBiasTorques(front, fk_front[k], in.qd.segment<3>(0), in.qd.segment<3>(3), in.gyro, g_b, h[0], h[1]);
+    leg3PairBiasTorques(hind, fk_hind[k], in.qd.segment<3>(6), in.qd.segment<3>(9), in.gyro, g_b, h[2], h[3]);
+    leg3PairGroundReactionForces(fk_front[k], in.tau.segment<3>(0), in.tau.segment<3>(3), h[0], h[1], F[0], F[1]);
+    leg3PairGroundReactionForces(fk_hind[k], in.tau.segment<3>(6), in.tau.segment<3>(9), h[2], h[3], F[2], F[3]);
+    benchmark::DoNotOptimize(F[0].data());
+    benchmark::DoNotOptimize(F[3].data());
+    if (++k == kSamples) k = 0;
+  }
+}
+BENCHMARK(BM_CoreLeg3PairBiasTorquesAndGrf4Legs);
 
 void BM_CoreGrfFromTorquesCod4Legs(benchmark::State& state) {
   const Log& log = trotLog();
