@@ -313,24 +313,10 @@ void CsvFile::parseRowsInto(int time_column, const std::vector<ColumnSink>& sink
   const char* const end = data() + size();
   if (begin == end) throw InputError(ErrorKind::kEmptyFile, name_, 2, 1, "header only: expected at least one data row");
 
-  // Blocks of whole lines of about equal size; each knows the row index of its first line.
   const auto bytes = static_cast<std::size_t>(end - begin);
   std::size_t k = static_cast<std::size_t>(std::max(1, threads));
   k = std::max<std::size_t>(1, std::min(k, bytes / std::max<std::size_t>(1, min_block_bytes)));
-  std::vector<Block> blocks(1);
-  blocks[0].begin = begin;
-  for (std::size_t i = 1; i < k; ++i) {
-    const char* target = begin + bytes * i / k;
-    if (target <= blocks.back().begin) continue;
-    const char* nl = static_cast<const char*>(std::memchr(target, '\n', static_cast<std::size_t>(end - target)));
-    if (!nl || nl + 1 >= end) break;
-    Block nb;
-    nb.begin = nl + 1;
-    nb.row0 = newlinesBefore(nb.begin);
-    blocks.back().end = nb.begin;
-    blocks.push_back(nb);
-  }
-  blocks.back().end = end;
+  std::vector<Block> blocks = splitBlocks(k);
 
   std::vector<std::thread> workers;
   for (std::size_t i = 1; i < blocks.size(); ++i) {
@@ -343,17 +329,87 @@ void CsvFile::parseRowsInto(int time_column, const std::vector<ColumnSink>& sink
   parseBlock(blocks[0], time_column, sinks.data());
   for (auto& w : workers) w.join();
 
-  // The first error in file order: block by block, the boundary time check before the block's
-  // own errors (a block's first error never precedes its first row's time when that parsed).
+  // The first error in file order: block by block.
   for (std::size_t i = 0; i < blocks.size(); ++i) {
-    const Block& b = blocks[i];
-    if (i > 0 && time_column >= 0 && b.have_t_first && !(b.t_first > blocks[i - 1].t_last))
-      throw InputError(ErrorKind::kTimeNotIncreasing, name_, lineOfRow(b.row0), b.t_first_column,
-                       timeMessage(b.t_first, blocks[i - 1].t_last));
-    if (b.error) std::rethrow_exception(b.error);
-    rows_ += b.rows;
+    checkBlock(blocks, i, time_column);
+    rows_ += blocks[i].rows;
   }
   if (rows_ == 0) throw InputError(ErrorKind::kEmptyFile, name_, 2, 1, "header only: expected at least one data row");
+}
+
+void CsvFile::parseRowsInOrder(int time_column, const std::vector<ColumnSink>& sinks,
+                               const std::function<void(std::size_t)>& rows_done, std::size_t block_bytes) {
+  if (sinks.size() != columns_.size())
+    throw std::invalid_argument("CsvFile::parseRowsInOrder: one sink per column expected (" + name_ + ")");
+  rows_ = 0;
+  const char* const begin = data() + data_begin_;
+  const char* const end = data() + size();
+  if (begin == end) throw InputError(ErrorKind::kEmptyFile, name_, 2, 1, "header only: expected at least one data row");
+  const auto bytes = static_cast<std::size_t>(end - begin);
+  std::vector<Block> blocks = splitBlocks(std::max<std::size_t>(1, bytes / std::max<std::size_t>(1, block_bytes)));
+  for (std::size_t i = 0; i < blocks.size(); ++i) {
+    parseBlock(blocks[i], time_column, sinks.data());
+    checkBlock(blocks, i, time_column);
+    rows_ += blocks[i].rows;
+    if (rows_done) rows_done(rows_);
+  }
+  if (rows_ == 0) throw InputError(ErrorKind::kEmptyFile, name_, 2, 1, "header only: expected at least one data row");
+}
+
+// Blocks of whole lines of about equal size (k at most); each knows the row index of its first
+// line.
+std::vector<CsvFile::Block> CsvFile::splitBlocks(std::size_t k) const {
+  const char* const begin = data() + data_begin_;
+  const char* const end = data() + size();
+  const auto bytes = static_cast<std::size_t>(end - begin);
+  std::vector<Block> blocks(1);
+  blocks[0].begin = begin;
+  for (std::size_t i = 1; i < k; ++i) {
+    const char* target = begin + bytes / k * i;
+    if (target <= blocks.back().begin) continue;
+    const char* nl = static_cast<const char*>(std::memchr(target, '\n', static_cast<std::size_t>(end - target)));
+    if (!nl || nl + 1 >= end) break;
+    Block nb;
+    nb.begin = nl + 1;
+    nb.row0 = newlinesBefore(nb.begin);
+    blocks.back().end = nb.begin;
+    blocks.push_back(nb);
+  }
+  blocks.back().end = end;
+  return blocks;
+}
+
+// Block i's first row's time against block i - 1's last (a block's first error never precedes
+// its first row's time when that parsed), then block i's own first error. Called in file order
+// after blocks 0..i-1 passed, this throws the error a single pass would.
+void CsvFile::checkBlock(const std::vector<Block>& blocks, std::size_t i, int time_column) const {
+  const Block& b = blocks[i];
+  if (i > 0 && time_column >= 0 && b.have_t_first && !(b.t_first > blocks[i - 1].t_last))
+    throw InputError(ErrorKind::kTimeNotIncreasing, name_, lineOfRow(b.row0), b.t_first_column,
+                     timeMessage(b.t_first, blocks[i - 1].t_last));
+  if (b.error) std::rethrow_exception(b.error);
+}
+
+std::optional<double> CsvFile::lastLineValue(int c) const {
+  if (c < 0 || c >= numColumns()) return std::nullopt;
+  const char* const begin = data() + data_begin_;
+  const char* end = data() + size();
+  if (end == begin) return std::nullopt;
+  const char* line_end = end;
+  if (line_end[-1] == '\n') --line_end;
+  if (line_end > begin && line_end[-1] == '\r') --line_end;
+  const char* start = line_end;
+  while (start > begin && start[-1] != '\n') --start;
+  if (start == line_end) return std::nullopt;
+  std::vector<double> row(columns_.size());
+  std::vector<ColumnSink> sinks(columns_.size());
+  for (std::size_t k = 0; k < sinks.size(); ++k) sinks[k] = {row.data() + k, 1};
+  Block b;
+  b.begin = start;
+  b.end = end;
+  parseBlock(b, -1, sinks.data());
+  if (b.error || b.rows != 1) return std::nullopt;
+  return row[static_cast<std::size_t>(c)];
 }
 
 const char* CsvFile::rowStart(std::size_t row) const {
@@ -436,14 +492,6 @@ inline char* digitsBackward(char* end, std::uint64_t x, int min_digits) {
   return q;
 }
 
-/// Writes exactly n decimal digits of x (leading zeros included).
-inline char* writeDigits(char* p, std::uint64_t x, int n) {
-  char tmp[24];
-  const char* q = digitsBackward(tmp + sizeof tmp, x, n);
-  std::memcpy(p, q, static_cast<std::size_t>(n));
-  return p + n;
-}
-
 /// hi + lo rounded to the nearest integer, ties to even, where hi + lo is exact, 0 <= hi < 2^52
 /// and |lo| <= ulp(hi) / 2 (only the sign of lo matters). Then hi - trunc(hi) - 0.5 is exact for
 /// hi >= 1 and a multiple of ulp(hi), so lo decides only an exact tie of hi itself; for hi < 1
@@ -479,20 +527,18 @@ char* formatFixedT(char* p, char* last, double v) {
     return p;
   }
   if (v < 0.0) *p++ = '-';
-  // All digits of n, at least D + 1 of them; the point goes before the last D, whose trailing
-  // zeros are dropped.
-  char tmp[24];
-  char* const end = tmp + sizeof tmp;
-  const char* q = digitsBackward(end, n, D + 1);
-  const char* const point = end - D;
-  const char* frac_end = end;
-  while (frac_end > point && frac_end[-1] == '0') --frac_end;
-  std::memcpy(p, q, static_cast<std::size_t>(point - q));
-  p += point - q;
-  if (frac_end > point) {
-    *p++ = '.';
-    std::memcpy(p, point, static_cast<std::size_t>(frac_end - point));
-    p += frac_end - point;
+  constexpr std::uint64_t kScale = kPow10u[D];
+  p = std::to_chars(p, last, n / kScale).ptr;
+  if constexpr (D > 0) {
+    const std::uint64_t frac = n % kScale;
+    if (frac != 0) {
+      // D digits (leading zeros included) in place, then the trailing zeros dropped.
+      *p++ = '.';
+      char* e = p + D;
+      digitsBackward(e, frac, D);
+      while (e[-1] == '0') --e;
+      p = e;
+    }
   }
   return p;
 }
@@ -547,16 +593,19 @@ char* formatSignificant(char* p, char* last, double v, int digits) {
       ok = true;
   }
   if (!ok) return std::to_chars(p, last, v, std::chars_format::general, digits).ptr;
-  char d[16];
-  writeDigits(d, m, digits);
+  // The digits of m, then the trailing zeros dropped (nd digits left).
+  char d[32];
+  digitsBackward(d + digits, m, digits);
   int nd = digits;
   while (nd > 1 && d[nd - 1] == '0') --nd;
+  // The caller leaves 40 bytes of room: copies are of a fixed 16 bytes (one move, no call) and the
+  // pointer advances by what counts.
   if (v < 0.0) *p++ = '-';
   if (e < -4 || e >= digits) {  // scientific, as %g: d.ddde[+-]XX
     *p++ = d[0];
     if (nd > 1) {
       *p++ = '.';
-      std::memcpy(p, d + 1, static_cast<std::size_t>(nd - 1));
+      std::memcpy(p, d + 1, 15);
       p += nd - 1;
     }
     *p++ = 'e';
@@ -565,18 +614,17 @@ char* formatSignificant(char* p, char* last, double v, int digits) {
     if (ae < 10) *p++ = '0';
     p = std::to_chars(p, last, ae).ptr;
   } else if (e >= 0) {  // ddd[.ddd]
-    std::memcpy(p, d, static_cast<std::size_t>(e + 1));
+    std::memcpy(p, d, 16);
     p += e + 1;
     if (nd > e + 1) {
       *p++ = '.';
-      std::memcpy(p, d + e + 1, static_cast<std::size_t>(nd - e - 1));
+      std::memcpy(p, d + e + 1, 15);
       p += nd - e - 1;
     }
   } else {  // 0.000ddd
-    *p++ = '0';
-    *p++ = '.';
-    for (int i = 0; i < -e - 1; ++i) *p++ = '0';
-    std::memcpy(p, d, static_cast<std::size_t>(nd));
+    std::memcpy(p, "0.0000", 6);
+    p += 1 - e;
+    std::memcpy(p, d, 16);
     p += nd;
   }
   return p;

@@ -6,16 +6,18 @@
 
 namespace proprio::data {
 
-SensorPlayback::SensorPlayback(const Dataset& dataset) : ds_(dataset) {
+SensorPlayback::SensorPlayback(const Dataset& dataset) : ds_(dataset), progress_(dataset.joints_progress.get()) {
   const auto& ti = ds_.imu.t;
   const auto& tj = ds_.joints.t;
   const auto nj = static_cast<Eigen::Index>(ds_.joints.q.rows());
   q_.setZero(nj);
   qd_.setZero(nj);
   tau_.setZero(nj);
-  if (ti.empty() || tj.empty()) return;
+  joints_ready_ = tj.size();
+  if (progress_) joints_ready_ = progress_->waitFor(1);  // joints.csv is still being read
+  if (ti.empty() || tj.empty() || joints_ready_ == 0) return;
   const double t_begin = std::max(ti.front(), tj.front());
-  const double t_end = std::min(ti.back(), tj.back());
+  const double t_end = std::min(ti.back(), progress_ ? progress_->lastTime() : tj.back());
   if (t_begin > t_end) return;
   k_begin_ = static_cast<std::size_t>(std::lower_bound(ti.begin(), ti.end(), t_begin) - ti.begin());
   k_end_ = static_cast<std::size_t>(std::upper_bound(ti.begin(), ti.end(), t_end) - ti.begin());
@@ -30,9 +32,20 @@ bool SensorPlayback::next(SensorFrame& frame) {
   const double t = ds_.imu.t[k_];
   const auto& tj = ds_.joints.t;
   const std::size_t nj_samples = tj.size();
+  // Joint row `row` is final (always, unless joints.csv is still being read: then wait for it;
+  // false when its read failed, which ends the playback).
+  const auto have = [&](std::size_t row) {
+    if (row < joints_ready_) return true;
+    joints_ready_ = progress_->waitFor(row + 1);
+    return row < joints_ready_;
+  };
   // Joint samples are strictly increasing and IMU times only grow: advance j_ monotonically so
   // that tj[j_] <= t < tj[j_ + 1] (or j_ is the last sample and t equals it).
-  while (j_ + 1 < nj_samples && tj[j_ + 1] <= t) ++j_;
+  while (j_ + 1 < nj_samples && have(j_ + 1) && tj[j_ + 1] <= t) ++j_;
+  if (j_ + 1 < nj_samples && !have(j_ + 1)) {
+    k_ = k_end_;  // the read of joints.csv failed
+    return false;
+  }
   const auto j = static_cast<Eigen::Index>(j_);
   if (j_ + 1 < nj_samples) {
     // Linear interpolation: x(t) = (1 - a) x_j + a x_{j+1}, a = (t - t_j) / (t_{j+1} - t_j).

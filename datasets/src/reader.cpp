@@ -169,7 +169,7 @@ ImuStream readImu(const fs::path& path, int threads) {
   return imu;
 }
 
-JointStream readJoints(const fs::path& path, const RobotModel& robot, int threads) {
+JointsFile openJoints(const fs::path& path, const RobotModel& robot, JointStream& js) {
   CsvFile csv = CsvFile::open(path);
   HeaderSchema schema(csv);
   const int t = schema.require("t");
@@ -206,7 +206,6 @@ JointStream readJoints(const fs::path& path, const RobotModel& robot, int thread
       if (cols[ju][k] < 0)
         throw csv.headerError(ErrorKind::kMissingColumn, first[ju], "joint '" + jn + "' lacks column '" + jn + kSuffix[k] + "'");
   }
-  JointStream js;
   const std::size_t n = csv.countLines();
   js.t.resize(n);
   js.q.resize(nj, static_cast<Eigen::Index>(n));
@@ -222,7 +221,13 @@ JointStream readJoints(const fs::path& path, const RobotModel& robot, int thread
     sinks[static_cast<std::size_t>(cj[1])] = {js.qd.data() + j, stride};
     sinks[static_cast<std::size_t>(cj[2])] = {js.tau.data() + j, stride};
   }
-  csv.parseRowsInto(t, sinks, threads);
+  return {std::move(csv), t, std::move(sinks)};
+}
+
+JointStream readJoints(const fs::path& path, const RobotModel& robot, int threads) {
+  JointStream js;
+  JointsFile f = openJoints(path, robot, js);
+  f.csv.parseRowsInto(f.t_col, f.sinks, threads);
   return js;
 }
 
@@ -374,13 +379,36 @@ DatasetLoader::DatasetLoader(const fs::path& dir, int threads) {
   readHead(ds_, dir);
   // Nothing else runs in the process meanwhile, so its CPU time is the parse's (all threads).
   timed(timings_, "imu.csv", RUSAGE_SELF, [&] { ds_.imu = detail::readImu(dir / "imu.csv", nt); });
-  timed(timings_, "joints.csv", RUSAGE_SELF, [&] { ds_.joints = detail::readJoints(dir / "joints.csv", *ds_.robot, nt); });
+  // joints.csv: the header now (its errors come before any estimator runs), the rows in the
+  // background, in order, each block published as it is final. SensorPlayback needs the last time
+  // stamp up front: from the last line, parsed alone.
+  detail::JointsFile joints = detail::openJoints(dir / "joints.csv", *ds_.robot, ds_.joints);
+  const std::optional<double> t_last = joints.csv.lastLineValue(joints.t_col);
+  std::shared_ptr<StreamProgress> progress;
+  if (t_last) {
+    progress = std::make_shared<StreamProgress>(*t_last);
+    ds_.joints_progress = progress;
+  } else {
+    // A broken last line: read it all now, which throws the file's first error.
+    timed(timings_, "joints.csv", RUSAGE_SELF, [&] { joints.csv.parseRowsInto(joints.t_col, joints.sinks, nt); });
+  }
   const bool with_gt = fs::exists(dir / "groundtruth.csv");
   const bool with_contacts = fs::exists(dir / "contacts.csv");
-  if (!with_gt && !with_contacts) return;
-  // One thread for the evaluation streams: the caller's work has the other core(s).
-  eval_ = std::async(std::launch::async, [dir, robot = ds_.robot, with_gt, with_contacts] {
+  if (!progress && !with_gt && !with_contacts) return;
+  // One thread: the caller's estimator has the other core.
+  eval_ = std::async(std::launch::async, [dir, robot = ds_.robot, joints = std::move(joints), progress, with_gt, with_contacts]() mutable {
     EvalStreams e;
+    if (progress) {
+      try {
+        timed(e.timings, "joints.csv", RUSAGE_THREAD, [&] {
+          joints.csv.parseRowsInOrder(joints.t_col, joints.sinks, [&](std::size_t rows) { progress->publish(rows); });
+        });
+      } catch (...) {
+        progress->close();  // a waiting SensorPlayback ends
+        throw;
+      }
+      progress->close();
+    }
     if (with_gt)
       timed(e.timings, "groundtruth.csv", RUSAGE_THREAD,
             [&] { e.groundtruth = detail::readGroundTruth(dir / "groundtruth.csv", 1); });
@@ -396,7 +424,8 @@ DatasetLoader::~DatasetLoader() {
 
 const Dataset& DatasetLoader::finish() {
   if (eval_.valid()) {
-    EvalStreams e = eval_.get();  // rethrows the first error of groundtruth.csv, then contacts.csv
+    EvalStreams e = eval_.get();  // rethrows the first error of joints.csv, groundtruth.csv, contacts.csv
+    ds_.joints_progress.reset();
     ds_.groundtruth = std::move(e.groundtruth);
     ds_.contacts = std::move(e.contacts);
     timings_.insert(timings_.end(), e.timings.begin(), e.timings.end());

@@ -4,7 +4,9 @@
 #pragma once
 
 #include <filesystem>
+#include <vector>
 
+#include "proprio/datasets/csv.hpp"
 #include "proprio/datasets/dataset.hpp"
 
 namespace proprio::data::detail {
@@ -12,6 +14,14 @@ namespace proprio::data::detail {
 DatasetMeta readMeta(const std::filesystem::path& meta_path);
 ImuStream readImu(const std::filesystem::path& path, int threads = 1);
 JointStream readJoints(const std::filesystem::path& path, const RobotModel& robot, int threads = 1);
+/// joints.csv opened, its header checked against the robot, `js` allocated for its rows, and
+/// where each column goes: readJoints without the parse of the rows.
+struct JointsFile {
+  CsvFile csv;
+  int t_col = 0;
+  std::vector<CsvFile::ColumnSink> sinks;
+};
+JointsFile openJoints(const std::filesystem::path& path, const RobotModel& robot, JointStream& js);
 GroundTruthStream readGroundTruth(const std::filesystem::path& path, int threads = 1);
 ContactStream readContacts(const std::filesystem::path& path, const RobotModel& robot, int threads = 1);
 

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <optional>
+#include <thread>
 
 #include "proprio/core/atomic_output.hpp"
 #include "proprio/core/error.hpp"
@@ -456,4 +457,76 @@ TEST(Dataset, LoaderReportsErrorsInReadDatasetOrder) {
     EXPECT_EQ(e.file(), (dir / "imu.csv").string());
     expectSameError(readError(dir, 1), e);
   }
+}
+
+namespace {
+
+/// Every frame of a playback, flattened (t, gyro, acc, q, qd, tau per frame).
+std::vector<double> playbackFrames(const Dataset& ds) {
+  SensorPlayback pb(ds);
+  std::vector<double> out;
+  out.push_back(static_cast<double>(pb.size()));
+  SensorFrame f;
+  while (pb.next(f)) {
+    out.push_back(f.t);
+    for (int i = 0; i < 3; ++i) out.insert(out.end(), {f.gyro[i], f.acc[i]});
+    for (Eigen::Index j = 0; j < f.q.size(); ++j) out.insert(out.end(), {f.q[j], f.qd[j], f.tau[j]});
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Playback, OnALoaderDatasetWaitsForTheJointRows) {
+  // joints.csv is read in the background while the playback runs: the same frames as on the
+  // complete dataset.
+  const fs::path dir = largeDatasetDir();
+  const std::vector<double> want = playbackFrames(readDataset(dir, 1));
+  ASSERT_GT(want.size(), 1000u);
+  DatasetLoader loader(dir);
+  EXPECT_TRUE(loader.dataset().joints_progress != nullptr);
+  const std::vector<double> got = playbackFrames(loader.dataset());
+  ASSERT_EQ(got.size(), want.size());
+  EXPECT_EQ(std::memcmp(got.data(), want.data(), got.size() * sizeof(double)), 0);
+  loader.finish();
+  EXPECT_TRUE(loader.dataset().joints_progress == nullptr);
+}
+
+TEST(Playback, OnALoaderDatasetEndsWhenTheJointsReadFails) {
+  // A bad row in the middle of joints.csv: the playback ends early, finish() reports the error
+  // readDataset reports.
+  const fs::path dir = tempDir("loader_joints_fail");
+  fs::create_directories(dir);
+  for (const auto& f : fs::directory_iterator(largeDatasetDir())) fs::copy_file(f.path(), dir / f.path().filename());
+  setField(dir / "joints.csv", 9000, 5, "x");
+  const auto want = readError(dir, 1);
+  ASSERT_TRUE(want.has_value());
+  EXPECT_EQ(want->line(), 9000);
+  DatasetLoader loader(dir);
+  const std::vector<double> got = playbackFrames(loader.dataset());
+  const std::vector<double> full = playbackFrames(readDataset(largeDatasetDir(), 1));
+  EXPECT_LT(got.size(), full.size());
+  try {
+    loader.finish();
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    expectSameError(want, e);
+  }
+}
+
+TEST(StreamProgressTest, WaitForSeesPublishedRowsAndClose) {
+  StreamProgress p(12.5);
+  EXPECT_EQ(p.lastTime(), 12.5);
+  std::thread producer([&] {
+    for (std::size_t r = 100; r <= 1000; r += 100) p.publish(r);
+    p.close();
+  });
+  EXPECT_GE(p.waitFor(250), 250u);
+  EXPECT_EQ(p.waitFor(5000), 1000u);  // closed: all there is
+  producer.join();
+  StreamProgress failed(0.0);
+  failed.publish(7);
+  failed.close();
+  EXPECT_EQ(failed.waitFor(8), 7u);
+  EXPECT_EQ(failed.waitFor(3), 7u);
 }

@@ -24,7 +24,9 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -69,6 +71,15 @@ class CsvFile {
   /// on a block of at least `min_block_bytes` of whole lines (the tests make it small).
   void parseRowsInto(int time_column, const std::vector<ColumnSink>& sinks, int threads = 1,
                      std::size_t min_block_bytes = std::size_t{1} << 20);
+  /// parseRowsInto on the calling thread, in file order, one block of about `block_bytes` of
+  /// whole lines at a time, calling rows_done(r) after each: rows [0, r) are then stored and
+  /// checked. The first error is thrown as parseRowsInto throws it, and no rows_done reports a
+  /// row at or after it. For a consumer that starts on the first rows while the rest parse.
+  void parseRowsInOrder(int time_column, const std::vector<ColumnSink>& sinks,
+                        const std::function<void(std::size_t)>& rows_done, std::size_t block_bytes = std::size_t{1} << 20);
+  /// Column `c` of the last data line, parsed alone (no time check), or nullopt when that line
+  /// does not parse or there is none; parseRows then reports why.
+  std::optional<double> lastLineValue(int c) const;
 
   std::size_t rows() const { return rows_; }
   /// Row-major values: row r, column c at values()[r * numColumns() + c].
@@ -93,6 +104,9 @@ class CsvFile {
   std::size_t size() const;
   void parseHeader();
   void parseBlock(Block& b, int time_column, const ColumnSink* sinks) const;
+  std::vector<Block> splitBlocks(std::size_t k) const;
+  /// The boundary time check of block i against block i - 1, then block i's own error.
+  void checkBlock(const std::vector<Block>& blocks, std::size_t i, int time_column) const;
   const char* rowStart(std::size_t row) const;
   std::size_t newlinesBefore(const char* q) const;  ///< '\n' in [first data line, q)
 

@@ -22,12 +22,16 @@ namespace proprio::data {
 Dataset readDataset(const std::filesystem::path& dir, int threads = 0);
 
 /// readDataset in two steps, for a caller with work to do on the sensor streams meanwhile (an
-/// estimator): the constructor reads meta.yaml, the robot, imu.csv and joints.csv (each on
-/// `threads` threads, as readDataset) and starts reading groundtruth.csv and contacts.csv, the
-/// evaluation-only streams, on one background thread; finish() waits for them and adds them to
-/// the dataset. The errors are readDataset's and come in its order provided the caller calls
-/// finish() before it reports any error of its own: the constructor throws those of meta.yaml,
-/// the robot, imu.csv and joints.csv, finish() those of groundtruth.csv, then contacts.csv.
+/// estimator): the constructor reads meta.yaml, the robot, imu.csv (on `threads` threads) and the
+/// header and the last line of joints.csv, and starts one background thread that reads the rows
+/// of joints.csv in file order (dataset().joints_progress tells which are final; SensorPlayback
+/// waits for them), then groundtruth.csv and contacts.csv, the evaluation-only streams. finish()
+/// waits for all of it and completes the dataset. The errors are readDataset's and come in its
+/// order provided the caller calls finish() before it reports any error of its own: the
+/// constructor throws those of meta.yaml, the robot, imu.csv and the header of joints.csv,
+/// finish() those of the rows of joints.csv, groundtruth.csv, then contacts.csv. (When the read
+/// of joints.csv fails, a SensorPlayback on the dataset ends early: the caller's results are
+/// then to be discarded, which finish() makes plain by throwing.)
 class DatasetLoader {
  public:
   explicit DatasetLoader(const std::filesystem::path& dir, int threads = 0);
@@ -35,7 +39,8 @@ class DatasetLoader {
   DatasetLoader(const DatasetLoader&) = delete;
   DatasetLoader& operator=(const DatasetLoader&) = delete;
 
-  /// The dataset; groundtruth and contacts stay empty until finish().
+  /// The dataset; until finish() its joints are read only through SensorPlayback and
+  /// groundtruth and contacts are empty.
   const Dataset& dataset() const { return ds_; }
   /// Waits for the evaluation streams (rethrowing their error) and returns the whole dataset.
   /// Must not be called while another thread uses dataset().
@@ -107,6 +112,8 @@ struct SensorFrame {
 };
 
 /// Replays a dataset IMU sample by IMU sample over the span where both IMU and joints exist.
+/// On a DatasetLoader's dataset it waits for the joint rows it needs (and ends early if the read
+/// of joints.csv fails).
 class SensorPlayback {
  public:
   explicit SensorPlayback(const Dataset& dataset);
@@ -121,6 +128,8 @@ class SensorPlayback {
   std::size_t k_begin_ = 0;  ///< first IMU index in the common span
   std::size_t k_end_ = 0;  ///< one past the last IMU index in the common span
   std::size_t j_ = 0;      ///< joint index with t_joint[j] <= t < t_joint[j+1]
+  const StreamProgress* progress_ = nullptr;  ///< joints.csv still being read, or null
+  std::size_t joints_ready_ = 0;               ///< joint rows known to be final
   Eigen::VectorXd q_, qd_, tau_;
 };
 
