@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Whole-program timing: `proprio run --estimator filter` on a 300 s simulated trot (rigid), CSV
-# parsing and writing included. Target: <= 1.5 s. Argument: the build folder. The log is simulated
-# once and kept in <build>/bench_data/. Prints the median of 3 runs and the ratio to real time.
+# parsing and writing included. Target: <= 1.5 s wall. Argument: the build folder. The log is
+# simulated once and kept in <build>/bench_data/. Prints the median of 3 runs, wall and CPU (user
+# + system; the wall time depends on what else the 2 cores are doing, so the load average is
+# printed too), the ratio to real time, and the per-stage timings of the median run
+# (`proprio run --timings`). PROPRIO_E2E_RUNS changes the number of runs.
 set -euo pipefail
 build_dir="$(cd "$1" && pwd)"
 proprio="$build_dir/apps/proprio"
@@ -13,15 +16,26 @@ if [ ! -f "$data/meta.yaml" ]; then
 fi
 out="$(mktemp -d "${TMPDIR:-/tmp}/proprio_e2e.XXXXXX")"
 trap 'rm -rf "$out"' EXIT
-times=()
-for i in 1 2 3; do
+runs="${PROPRIO_E2E_RUNS:-3}"
+load_before="$(cut -d' ' -f1-3 /proc/loadavg)"
+walls=()
+cpus=()
+TIMEFORMAT='%R %U %S'
+for i in $(seq 1 "$runs"); do
   rm -rf "$out/run"
-  start=$(date +%s.%N)
-  "$proprio" run --dataset "$data" --estimator filter --out "$out/run" > /dev/null
-  end=$(date +%s.%N)
-  times+=("$(echo "$end - $start" | bc -l)")
+  { time "$proprio" run --dataset "$data" --estimator filter --out "$out/run" --timings > "$out/timings.$i"; } 2> "$out/time.$i"
+  read -r wall user sys < "$out/time.$i"
+  walls+=("$wall")
+  cpus+=("$(echo "$user + $sys" | bc -l)")
 done
-median=$(printf '%s\n' "${times[@]}" | sort -g | sed -n 2p)
-printf '== end_to_end ==\nproprio run --estimator filter, 300 s log (300001 samples): median %.3f s of 3 (%s), %.0fx real time, target <= 1.5 s: %s\n' \
-  "$median" "$(printf '%.3f ' "${times[@]}")" "$(echo "300 / $median" | bc -l)" \
+mid=$(( (runs + 1) / 2 ))
+median=$(printf '%s\n' "${walls[@]}" | sort -g | sed -n "${mid}p")
+cpu_median=$(printf '%s\n' "${cpus[@]}" | sort -g | sed -n "${mid}p")
+median_run=1
+for i in $(seq 1 "$runs"); do [ "${walls[$((i - 1))]}" = "$median" ] && median_run=$i; done
+printf '== end_to_end ==\nproprio run --estimator filter, 300 s log (300001 samples): median %.3f s wall of %d (%s), %.0fx real time, target <= 1.5 s: %s\n' \
+  "$median" "$runs" "$(printf '%.3f ' "${walls[@]}")" "$(echo "300 / $median" | bc -l)" \
   "$( (( $(echo "$median <= 1.5" | bc -l) )) && echo met || echo NOT MET)"
+printf 'CPU (user + system): median %.3f s (%s); load average before: %s, after: %s\n' \
+  "$cpu_median" "$(printf '%.3f ' "${cpus[@]}")" "$load_before" "$(cut -d' ' -f1-3 /proc/loadavg)"
+sed -n '/timings \[s\]/,$p' "$out/timings.$median_run"

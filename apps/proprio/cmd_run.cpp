@@ -15,6 +15,7 @@
 // `--timings` prints the wall time of every stage and the process CPU time.
 #include <sys/resource.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -25,6 +26,7 @@
 #include <memory>
 #include <set>
 #include <sstream>
+#include <thread>
 #include <tuple>
 
 #include "commands.hpp"
@@ -61,37 +63,44 @@ double cpuSeconds(int who = RUSAGE_SELF) {
          1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
-/// Runs jobs concurrently (the first on the calling thread), waits for all of them and rethrows
-/// the exception of the first failed job in list order, so that the error does not depend on
-/// timing. Each job's wall and CPU time (of its thread) go to wall[i], cpu[i].
-void runJobs(const std::vector<std::function<void()>>& jobs, std::vector<double>& wall, std::vector<double>& cpu) {
+/// Runs jobs on a pool of one thread per core (the calling thread included), each thread taking
+/// the next job of the list when it is free (list them longest first), waits for all of them and
+/// rethrows the exception of the first failed job in `report_order` (job indices), so that the
+/// error does not depend on timing. Each job's wall and CPU time (of its thread) go to wall[i],
+/// cpu[i].
+void runJobs(const std::vector<std::function<void()>>& jobs, const std::vector<std::size_t>& report_order,
+             std::vector<double>& wall, std::vector<double>& cpu) {
   using Clock = std::chrono::steady_clock;
   wall.assign(jobs.size(), 0.0);
   cpu.assign(jobs.size(), 0.0);
   std::vector<std::exception_ptr> errors(jobs.size());
-  const auto run_one = [&](std::size_t j) {
-    const auto t0 = Clock::now();
-    const double c0 = cpuSeconds(RUSAGE_THREAD);
-    try {
-      jobs[j]();
-    } catch (...) {
-      errors[j] = std::current_exception();
+  std::atomic<std::size_t> next{0};
+  const auto worker = [&] {
+    for (std::size_t j = next++; j < jobs.size(); j = next++) {
+      const auto t0 = Clock::now();
+      const double c0 = cpuSeconds(RUSAGE_THREAD);
+      try {
+        jobs[j]();
+      } catch (...) {
+        errors[j] = std::current_exception();
+      }
+      wall[j] = std::chrono::duration<double>(Clock::now() - t0).count();
+      cpu[j] = cpuSeconds(RUSAGE_THREAD) - c0;
     }
-    wall[j] = std::chrono::duration<double>(Clock::now() - t0).count();
-    cpu[j] = cpuSeconds(RUSAGE_THREAD) - c0;
   };
+  const std::size_t threads = std::min<std::size_t>(jobs.size(), std::max(1u, std::thread::hardware_concurrency()));
   std::vector<std::future<void>> pending;
-  for (std::size_t j = 1; j < jobs.size(); ++j) {
+  for (std::size_t i = 1; i < threads; ++i) {
     try {
-      pending.push_back(std::async(std::launch::async, run_one, j));
+      pending.push_back(std::async(std::launch::async, worker));
     } catch (const std::system_error&) {
-      run_one(j);  // no thread to spare
+      break;  // no thread to spare: the calling thread does the rest
     }
   }
-  if (!jobs.empty()) run_one(0);
+  worker();
   for (auto& p : pending) p.wait();
-  for (const auto& e : errors)
-    if (e) std::rethrow_exception(e);
+  for (const std::size_t j : report_order)
+    if (errors.at(j)) std::rethrow_exception(errors[j]);
 }
 
 class ProgressBar {
@@ -269,13 +278,17 @@ void runCommand(const RunArgs& args) {
       throw InputError(ErrorKind::kEmptyFile, args.dataset, 0, 0, "estimator '" + e.name + "' produced no samples");
     // Stage the estimator's folder; committed only when every estimator has succeeded. The
     // metrics and the files are independent: computed and written concurrently (the trajectory
-    // is ~60 % of the bytes). An error in any of them propagates (the first in this list order)
-    // and the staged folder is discarded.
+    // is ~60 % of the bytes). An error in any of them propagates and the staged folder is
+    // discarded.
     const auto t_write = Clock::now();
     r.staged = std::make_unique<proprio::StagedDirectory>(out / e.name);
     const fs::path& dir = r.staged->path();
+    // Longest first (about 0.26, 0.15, 0.11, 0.11, 0.06 s of CPU for a 300 s log), so that the
+    // two cores finish together.
     std::vector<std::function<void()>> jobs;
     std::vector<std::string> names;
+    names.emplace_back("trajectory.csv");
+    jobs.emplace_back([&] { proprio::data::writeTrajectoryCsv(r.output.trajectory, dir / "trajectory.csv"); });
     names.emplace_back("metrics.json");
     jobs.emplace_back([&] {
       const auto t_metrics = Clock::now();
@@ -287,8 +300,6 @@ void runCommand(const RunArgs& args) {
       r.metrics_s = seconds(t_metrics);
       if (!r.metrics.is_null()) proprio::writeFileAtomic(dir / "metrics.json", r.metrics.dump(2) + "\n");
     });
-    names.emplace_back("trajectory.csv");
-    jobs.emplace_back([&] { proprio::data::writeTrajectoryCsv(r.output.trajectory, dir / "trajectory.csv"); });
     names.emplace_back("trajectory.tum");
     jobs.emplace_back([&] { proprio::data::writeTrajectoryTum(r.output.trajectory, dir / "trajectory.tum"); });
     if (r.output.legodom) {
@@ -299,8 +310,12 @@ void runCommand(const RunArgs& args) {
       names.emplace_back("contacts.csv");
       jobs.emplace_back([&] { proprio::data::writeContactsCsv(*r.output.contacts, dir / "contacts.csv"); });
     }
+    // Errors are reported as a sequential run would meet them: the metrics' first, then the
+    // files' in the order above.
+    std::vector<std::size_t> report_order{1, 0};
+    for (std::size_t j = 2; j < jobs.size(); ++j) report_order.push_back(j);
     std::vector<double> job_wall, job_cpu;
-    runJobs(jobs, job_wall, job_cpu);
+    runJobs(jobs, report_order, job_wall, job_cpu);
     for (std::size_t j = 0; j < jobs.size(); ++j) r.job_s.emplace_back(names[j], job_wall[j], job_cpu[j]);
     r.write_s = seconds(t_write);
     results.push_back(std::move(r));
