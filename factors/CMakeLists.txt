@@ -9,6 +9,7 @@ proprio_library(NAME factors
     src/robust.cpp
     src/contact_weight.cpp
     src/leg_odometry_factor.cpp
+    src/split_state.cpp
     src/marginalization.cpp
     src/linear_factor.cpp
   DEPS proprio::core Ceres::ceres)

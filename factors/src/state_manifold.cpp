@@ -1,6 +1,7 @@
 #include "proprio/factors/state_manifold.hpp"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 
 namespace proprio::factors {
 
@@ -104,6 +105,47 @@ void StateManifold::minusJacobianWrtFirst(const double* y, const double* x, doub
   // Log(R̂xᵀ R̂y Exp(ε)) ≈ φ + Jr⁻¹(φ) ε.
   const Vec3 phi = logSO3(rotationOfBlock(x).transpose() * rotationOfBlock(y));
   J.block<3, 3>(kDTheta, kDTheta) = rightJacobianInverseSO3(phi);
+}
+
+// --- QuaternionManifold ---------------------------------------------------------------------
+bool QuaternionManifold::Plus(const double* x, const double* delta, double* x_plus_delta) const {
+  // The rotation part of StateManifold::Plus (the rest of a state is 12 zeros here).
+  double xs[kStateSize] = {x[0], x[1], x[2], x[3]};
+  double ds[kTangentSize] = {delta[0], delta[1], delta[2]};
+  double out[kStateSize];
+  StateManifold().Plus(xs, ds, out);
+  std::copy(out, out + 4, x_plus_delta);
+  return true;
+}
+
+bool QuaternionManifold::PlusJacobian(const double* x, double* jacobian) const {
+  Eigen::Map<Eigen::Matrix<double, 4, 3, Eigen::RowMajor>> J(jacobian);
+  J = quaternionPlusJacobian(x);
+  return true;
+}
+
+bool QuaternionManifold::Minus(const double* y, const double* x, double* y_minus_x) const {
+  Eigen::Map<Vec3> d(y_minus_x);
+  d = logSO3(rotationOfBlock(x).transpose() * rotationOfBlock(y));
+  return true;
+}
+
+bool QuaternionManifold::MinusJacobian(const double* x, double* jacobian) const {
+  Eigen::Map<Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> J(jacobian);
+  J = 4.0 * quaternionPlusJacobian(x).transpose();
+  return true;
+}
+
+void QuaternionManifold::liftJacobian(const double* x, const double* J_tangent, int rows, double* J_ambient) const {
+  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> Jt(J_tangent, rows, 3);
+  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>> Ja(J_ambient, rows, 4);
+  Ja.noalias() = Jt * (4.0 * quaternionPlusJacobian(x).transpose());
+}
+
+void QuaternionManifold::minusJacobianWrtFirst(const double* y, const double* x, double* D) const {
+  const Vec3 phi = logSO3(rotationOfBlock(x).transpose() * rotationOfBlock(y));
+  Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> J(D);
+  J = rightJacobianInverseSO3(phi);
 }
 
 // --- VectorManifold -------------------------------------------------------------------------

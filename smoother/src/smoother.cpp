@@ -20,9 +20,10 @@ struct FactorGraphSmoother::Keyframe {
 };
 
 struct FactorGraphSmoother::Factor {
-  std::unique_ptr<ceres::CostFunction> cost;
+  std::unique_ptr<ceres::CostFunction> cost;        // on 16-double state blocks
+  std::unique_ptr<factors::SplitStateCost> split;   // what Ceres sees: each state as (q, e)
   std::unique_ptr<factors::ImuPreintegration> pre;  // IMU factors own their preintegration
-  std::vector<double*> blocks;
+  std::vector<double*> blocks;                      // the state blocks of `cost`
   ceres::ResidualBlockId id = nullptr;
   bool is_leg = false;
   bool is_marginal = false;  // a marginalization prior (window problem only)
@@ -91,8 +92,16 @@ void FactorGraphSmoother::addFactor(std::unique_ptr<ceres::CostFunction> cost, s
   f->pre = std::move(pre);
   f->blocks = std::move(blocks);
   f->is_leg = is_leg;
-  f->id = problem_->AddResidualBlock(f->cost.get(), nullptr, f->blocks);
+  f->split = std::make_unique<factors::SplitStateCost>(f->cost.get(), std::vector<bool>(f->blocks.size(), true));
+  f->id = problem_->AddResidualBlock(f->split.get(), nullptr, f->split->outerBlocks(f->blocks));
   factors_.push_back(std::move(f));
+}
+
+void FactorGraphSmoother::addStateBlock(double* x) {
+  // Two Ceres blocks over the 16 doubles (factors/split_state.hpp): Ceres then multiplies only the
+  // 4 x 3 quaternion PlusJacobian; the Euclidean rest has no manifold.
+  problem_->AddParameterBlock(x, factors::kQuatBlockSize, &quat_manifold_);
+  problem_->AddParameterBlock(x + factors::kP, factors::kEuclidBlockSize);
 }
 
 void FactorGraphSmoother::initialize(const filter::FilterInput& in, const Vec3& omega_m_b) {
@@ -113,7 +122,7 @@ void FactorGraphSmoother::initialize(const filter::FilterInput& in, const Vec3& 
   auto kf = std::make_unique<Keyframe>();
   kf->t = in.t;
   factors::packState(x0, kf->block());
-  problem_->AddParameterBlock(kf->block(), kStateSize, &manifold_);
+  addStateBlock(kf->block());
   factors::StatePriorSigmas s;
   const auto& p = options_.prior;
   s.theta = Vec3(p.roll_pitch_sigma, p.roll_pitch_sigma, p.yaw_sigma);
@@ -161,7 +170,7 @@ void FactorGraphSmoother::closeInterval(double t) {
   const NavBiasState xj = propagateFromNewest();
   factors::packState(xj, kf->block());
   double* bj = kf->block();
-  problem_->AddParameterBlock(bj, kStateSize, &manifold_);
+  addStateBlock(bj);
   window_.push_back(std::move(kf));
   ++stats_.keyframes;
 
@@ -235,6 +244,7 @@ void FactorGraphSmoother::marginalizeOldest() {
     factors_.erase(factors_.begin() + static_cast<std::ptrdiff_t>(*it));
   }
   problem_->RemoveParameterBlock(b0);
+  problem_->RemoveParameterBlock(b0 + factors::kP);
   SmootherEstimate e;
   e.t = oldest->t;
   e.x = factors::unpackState(b0);
@@ -425,8 +435,8 @@ void FactorGraphSmoother::finish() {
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_ = std::make_unique<ceres::Problem>(po);
-  for (auto& k : retired_) problem_->AddParameterBlock(k->block(), kStateSize, &manifold_);
-  for (auto& f : archive_) f->id = problem_->AddResidualBlock(f->cost.get(), nullptr, f->blocks);
+  for (auto& k : retired_) addStateBlock(k->block());
+  for (auto& f : archive_) f->id = problem_->AddResidualBlock(f->split.get(), nullptr, f->split->outerBlocks(f->blocks));
   factors_ = std::move(archive_);
   archive_.clear();
   for (auto& k : retired_) window_.push_back(std::move(k));

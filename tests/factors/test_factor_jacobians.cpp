@@ -13,6 +13,7 @@
 #include "proprio/factors/imu_factor.hpp"
 #include "proprio/factors/leg_odometry_factor.hpp"
 #include "proprio/factors/priors.hpp"
+#include "proprio/factors/split_state.hpp"
 
 namespace proprio::factors {
 namespace {
@@ -407,6 +408,70 @@ TEST(FactorJacobians, LegVelocityPredictionMatchesImuPrediction) {
   packState(s, x);
   const PredictedState p = f.pre.predict(s.R_w_b, s.p_w_b, s.v_w_b, s.b_g, s.b_a);
   EXPECT_LT((factor.predictedVelocity(x, 0) - p.R_w_b.transpose() * p.v_w_b).norm(), 1e-12);
+}
+
+// The factors seen through SplitStateCost (each state as a quaternion block with
+// QuaternionManifold and a Euclidean block without a manifold, split_state.hpp): Ceres' numerical
+// check of the IMU factor on random points, and the leg factor's tangent Jacobian unchanged.
+TEST(FactorJacobians, SplitStateBlocks) {
+  Fixture f;
+  const ImuFactor imu(&f.pre);
+  const SplitStateCost split(&imu, {true, true});
+  EXPECT_EQ(split.parameter_block_sizes(), (std::vector<int32_t>{4, 12, 4, 12}));
+  const QuaternionManifold qm;
+  std::vector<const ceres::Manifold*> manifolds{&qm, nullptr, &qm, nullptr};
+  const ceres::GradientChecker checker(&split, &manifolds, ceres::NumericDiffOptions{});
+  std::mt19937 rng(40);
+  for (int trial = 0; trial < 10; ++trial) {
+    NavBiasState si = randomState(rng), sj = randomState(rng);
+    const PredictedState p = f.pre.predict(si.R_w_b, si.p_w_b, si.v_w_b, si.b_g, si.b_a);
+    sj.R_w_b = p.R_w_b * expSO3(randomVec(rng, 0.1));
+    sj.p_w_b = p.p_w_b + randomVec(rng, 0.5);
+    sj.v_w_b = p.v_w_b + randomVec(rng, 0.5);
+    double xi[kStateSize], xj[kStateSize];
+    packState(si, xi);
+    packState(sj, xj);
+    // Ceres evaluates at points whose blocks are not adjacent: copy them apart.
+    double qi[4], ei[12], qj[4], ej[12];
+    std::copy(xi, xi + 4, qi);
+    std::copy(xi + 4, xi + 16, ei);
+    std::copy(xj, xj + 4, qj);
+    std::copy(xj + 4, xj + 16, ej);
+    const double* params[] = {qi, ei, qj, ej};
+    ceres::GradientChecker::ProbeResults results;
+    EXPECT_TRUE(checker.Probe(params, 1e-5, &results)) << results.error_log;
+    // Residuals and tangent Jacobians equal the single-block ones.
+    Eigen::VectorXd r1(15), r2(15);
+    RowMajorMatrix Ja(15, kStateSize), P(kStateSize, kTangentSize);
+    double* jac1[] = {Ja.data(), nullptr};
+    const double* p1[] = {xi, xj};
+    ASSERT_TRUE(imu.Evaluate(p1, r1.data(), jac1));
+    kStateManifold.PlusJacobian(xi, P.data());
+    const RowMajorMatrix Jt = Ja * P;
+    RowMajorMatrix Jq(15, 4), Je(15, 12), Pq(4, 3);
+    double* jac2[] = {Jq.data(), Je.data(), nullptr, nullptr};
+    ASSERT_TRUE(split.Evaluate(params, r2.data(), jac2));
+    qm.PlusJacobian(qi, Pq.data());
+    EXPECT_EQ(r1, r2);
+    EXPECT_LT((Jq * Pq - Jt.leftCols<3>()).norm(), 1e-12 * Jt.norm());
+    EXPECT_EQ(Je, Jt.rightCols<12>());
+  }
+  // The compressed leg factor: same rows, same tangent Jacobian.
+  const auto leg = legFactor(f, RobustLoss::kCauchy, rng);
+  const SplitStateCost split_leg(leg.get(), {true});
+  double x[kStateSize];
+  packState(randomState(rng), x);
+  Eigen::VectorXd r1, r2(LegVelocityFactor::kCompressedResiduals);
+  RowMajorMatrix Jt;
+  evaluateTangent(*leg, x, r1, Jt);
+  RowMajorMatrix Jq(13, 4), Je(13, 12), Pq(4, 3);
+  double* jac[] = {Jq.data(), Je.data()};
+  const double* p[] = {x, x + 4};
+  ASSERT_TRUE(split_leg.Evaluate(p, r2.data(), jac));
+  qm.PlusJacobian(x, Pq.data());
+  EXPECT_EQ(r1, r2);
+  EXPECT_LT((Jq * Pq - Jt.leftCols<3>()).norm(), 1e-12 * Jt.norm());
+  EXPECT_EQ(Je, Jt.rightCols<12>());
 }
 
 TEST(ContactWeights, BinaryAndSoft) {

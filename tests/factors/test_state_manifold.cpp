@@ -1,4 +1,4 @@
-// The state manifold and the vector manifold: Ceres' manifold invariants on random points, plus
+// The state manifold, its attitude part (QuaternionManifold) and the vector manifold: Ceres' manifold invariants on random points, plus
 // the two extra operations (Jacobian lifting, d Minus / d first argument) against numbers.
 #include <ceres/manifold_test_utils.h>
 #include <gtest/gtest.h>
@@ -88,6 +88,40 @@ TEST(StateManifold, MinusJacobianWrtFirstMatchesCentralDifferences) {
       N.col(c) = (dp - dm) / (2 * h);
     }
     EXPECT_LT((N - D).cwiseAbs().maxCoeff(), 1e-7);
+  }
+}
+
+TEST(QuaternionManifold, CeresInvariantsAndAgreementWithTheStateManifold) {
+  using namespace ceres;
+  std::mt19937 rng(12);
+  const QuaternionManifold m;
+  const StateManifold sm;
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::VectorXd xs = packed(randomState(rng)), ys = packed(randomState(rng));
+    const Eigen::VectorXd x = xs.head<4>(), y = ys.head<4>();
+    const Eigen::VectorXd delta = randomVec(rng, 0.5);
+    EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(m, x, delta, y, 1e-9);
+    // The attitude part of StateManifold: Plus, Minus, lift and d Minus / d first argument.
+    TangentVector ds = TangentVector::Zero();
+    ds.head<3>() = delta;
+    Eigen::VectorXd xps(kStateSize), xp(4);
+    sm.Plus(xs.data(), ds.data(), xps.data());
+    m.Plus(x.data(), delta.data(), xp.data());
+    EXPECT_LT((xp - xps.head<4>()).norm(), 1e-15);
+    TangentVector dms;
+    Vec3 dm;
+    sm.Minus(ys.data(), xs.data(), dms.data());
+    m.Minus(y.data(), x.data(), dm.data());
+    EXPECT_LT((dm - dms.head<3>()).norm(), 1e-15);
+    const RowMajorMatrix Jt = RowMajorMatrix::Random(7, 3);
+    RowMajorMatrix Ja(7, 4), P(4, 3);
+    m.liftJacobian(x.data(), Jt.data(), 7, Ja.data());
+    m.PlusJacobian(x.data(), P.data());
+    EXPECT_LT((Ja * P - Jt).norm(), 1e-12);
+    RowMajorMatrix Ds(kTangentSize, kTangentSize), D(3, 3);
+    sm.minusJacobianWrtFirst(ys.data(), xs.data(), Ds.data());
+    m.minusJacobianWrtFirst(y.data(), x.data(), D.data());
+    EXPECT_LT((D - Ds.topLeftCorner<3, 3>()).norm(), 1e-15);
   }
 }
 

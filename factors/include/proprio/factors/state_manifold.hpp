@@ -75,6 +75,22 @@ class StateManifold final : public TangentManifold {
   void minusJacobianWrtFirst(const double* y, const double* x, double* D) const override;
 };
 
+/// The attitude alone (4 -> 3): the quaternion part of StateManifold, R = R̂ Exp(δθ). With it
+/// the state can be given to Ceres as two blocks over the same 16 doubles: the quaternion
+/// (block, this manifold) and the Euclidean rest [p v b_g b_a] (block + kP, 12 doubles, no
+/// manifold); see split_state.hpp.
+class QuaternionManifold final : public TangentManifold {
+ public:
+  int AmbientSize() const override { return 4; }
+  int TangentSize() const override { return 3; }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override;
+  bool PlusJacobian(const double* x, double* jacobian) const override;
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override;
+  bool MinusJacobian(const double* x, double* jacobian) const override;
+  void liftJacobian(const double* x, const double* J_tangent, int rows, double* J_ambient) const override;
+  void minusJacobianWrtFirst(const double* y, const double* x, double* D) const override;
+};
+
 /// R^n with ordinary addition (for Euclidean blocks in the same graph machinery).
 class VectorManifold final : public TangentManifold {
  public:

@@ -1,6 +1,7 @@
 // Factor-graph smoothers over the same states, measurements and robot model as the filter
 // (filter/proprio_filter.hpp): attitude R_w_b, position p_w_b, velocity v_w_b, gyro and
-// accelerometer biases (IMU frame), one 16-double block per keyframe (factors/state_manifold.hpp).
+// accelerometer biases (IMU frame), one 16-double state per keyframe (factors/state_manifold.hpp),
+// given to Ceres as a quaternion block and a Euclidean block (factors/split_state.hpp).
 //
 // Graph: keyframes every 1/keyframe_rate_hz seconds (at IMU samples); between consecutive
 // keyframes an IMU factor (preintegrated, factors/imu_factor.hpp, 15 residuals including the bias
@@ -42,6 +43,7 @@
 #include "proprio/factors/leg_odometry_factor.hpp"
 #include "proprio/factors/marginalization.hpp"
 #include "proprio/factors/priors.hpp"
+#include "proprio/factors/split_state.hpp"
 #include "proprio/filter/contact.hpp"
 #include "proprio/filter/leg_odometry.hpp"
 #include "proprio/filter/proprio_filter.hpp"
@@ -172,6 +174,7 @@ class FactorGraphSmoother {
   void updateCovariance();
   void addFactor(std::unique_ptr<ceres::CostFunction> cost, std::vector<double*> blocks,
                  std::unique_ptr<factors::ImuPreintegration> pre = nullptr, bool is_leg = false);
+  void addStateBlock(double* x);
   factors::NavBiasState propagateFromNewest(factors::PredictedState* pred = nullptr) const;
   void reweightBatch();
   void fillBatchOutputs();
@@ -180,7 +183,8 @@ class FactorGraphSmoother {
   ImuExtrinsics mount_;
   SmootherOptions options_;
   factors::PreintegrationOptions pre_options_;
-  factors::StateManifold manifold_;
+  factors::StateManifold manifold_;            // the state's manifold (marginalization, covariance)
+  factors::QuaternionManifold quat_manifold_;  // Ceres sees each state as (q, e), split_state.hpp
   double force_threshold_ = 0.0;
   filter::ContactDetector contact_;
   LegWorkspace ws_;
