@@ -42,7 +42,7 @@ Mat3 minimalRotationBetween(const Vec3& u, const Vec3& v, const Vec3& hint) {
     // Rodrigues about k = u x v with sin = |k| and 1 - cos = 1 - c: Q = I + S(k) + S(k)^2 (1 - c)/|k|^2,
     // and (1 - c)/|k|^2 = 1/(1 + c) for unit u, v (no cancellation for c > 0, no trigonometry).
     const Mat3 K = skew(axis);
-    return Mat3::Identity() + K + (K * K) / (1.0 + c);
+    return Mat3::Identity() + K + (1.0 / (1.0 + c)) * (K * K);
   }
   const double s = axis.norm();
   if (s > 1e-12) return expSO3(axis * (std::atan2(s, c) / s));
@@ -80,7 +80,7 @@ bool AttitudeObserver::update(const Vec3& omega_m_b, const Vec3& f_b, double dt,
   const bool gravity_ok = nf >= o_.min_specific_force && nf > 0.0;
   J_.setZero();
   if (gravity_ok) {
-    const Vec3 y1_b = f_b / nf;
+    const Vec3 y1_b = f_b * (1.0 / nf);
     J_ += (up_w_ - R_pred * y1_b) * y1_b.transpose();
     if (y2_b != nullptr && y2_w != nullptr && y2_b->norm() > 0.0 && y2_w->norm() > 0.0) {
       const Vec3 yb = y2_b->normalized();

@@ -53,7 +53,7 @@ bool LegOdometry::update(const LegVectorRef& q, const LegVectorRef& qd, const Ve
     }
   }
   n_stance_ = n;
-  v_b_ = n > 0 ? Vec3(sum / static_cast<double>(n)) : Vec3::Zero();
+  v_b_ = n > 0 ? Vec3(sum * (1.0 / static_cast<double>(n))) : Vec3::Zero();
   return n > 0;
 }
 

@@ -119,7 +119,7 @@ bool ProprioFilter::update(const FilterInput& in) {
 
   // 1. IMU at the base: domega_b from the low-passed gyro difference, lever arm removed.
   const double a_w = lowPassGain(options_.imu.domega_cutoff_hz, dt);
-  domega_b_ += a_w * ((omega_m_b - omega_m_prev_) / dt - domega_b_);
+  domega_b_ += a_w * ((omega_m_b - omega_m_prev_) * (1.0 / dt) - domega_b_);
   omega_m_prev_ = omega_m_b;
   const Vec3 omega_prior = omega_m_b - bias_b_;
   f_b_ = options_.imu.lever_arm ? baseSpecificForce(mount_, in.acc, omega_prior, domega_b_)

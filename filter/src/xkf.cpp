@@ -97,7 +97,7 @@ bool AttitudeXkf::update(const Vec3& omega_m_b, const Vec3& f_b, double dt, cons
     return false;
   }
   // Update about the NLO's estimate.
-  const Vec3 z = f_b / nf;
+  const Vec3 z = f_b * (1.0 / nf);
   const Vec3 h = R_nlo.transpose() * up_w_;
   // Start-up / recovery: restart from the NLO while its residual says it has not converged.
   const double residual = std::atan2(z.cross(h).norm(), z.dot(h));
