@@ -109,9 +109,10 @@ CsvFile CsvFile::open(const std::filesystem::path& path, std::string display_nam
     throw InputError(ErrorKind::kIo, f.name_, 0, 0, "cannot determine the file size");
   }
   if (S_ISREG(st.st_mode) && st.st_size > 0) {
-    // Map the page-cache pages (no copy, no zero-filled buffer), all of them at once.
+    // Map the page-cache pages (no copy, no zero-filled buffer); countLines populates the page
+    // tables, on as many threads as it counts with.
     const auto n = static_cast<std::size_t>(st.st_size);
-    void* m = ::mmap(nullptr, n, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+    void* m = ::mmap(nullptr, n, PROT_READ, MAP_PRIVATE, fd, 0);
     if (m != MAP_FAILED) f.map_ = std::make_shared<const Mapping>(static_cast<const char*>(m), n);
   }
   if (!f.map_) {
@@ -174,20 +175,47 @@ void CsvFile::parseHeader() {
   data_begin_ = static_cast<std::size_t>(eol - begin) + (eol < end ? 1 : 0);
 }
 
-std::size_t CsvFile::countLines() const {
+std::size_t CsvFile::countLines(int threads) const {
   if (lines_ == static_cast<std::size_t>(-1)) {
     // Counted per segment, so that the row index of any line start is found by scanning one
-    // segment at most (newlinesBefore).
+    // segment at most (newlinesBefore); the segments are split between the threads.
     const char* const b = data() + data_begin_;
     const char* const e = data() + size();
     const auto bytes = static_cast<std::size_t>(e - b);
     segment_bytes_ = std::max<std::size_t>(1, (bytes + kSegments - 1) / kSegments);
-    segment_newlines_.clear();
-    std::size_t n = 0;
-    for (const char* p = b; p < e; p += segment_bytes_) {
-      segment_newlines_.push_back(countNewlines(p, p + std::min<std::size_t>(segment_bytes_, static_cast<std::size_t>(e - p))));
-      n += segment_newlines_.back();
+    const std::size_t segments = (bytes + segment_bytes_ - 1) / segment_bytes_;
+    segment_newlines_.assign(segments, 0);
+    const auto count = [&](std::size_t first, std::size_t last) {
+      if (map_ && last > first) {
+        // Map this thread's part of the file in one call rather than a fault per 64 KB (an
+        // optimisation only: without it the pages fault in as they are read).
+        constexpr std::uintptr_t kPage = 4096;
+        const auto lo = reinterpret_cast<std::uintptr_t>(b + first * segment_bytes_) & ~(kPage - 1);
+        const auto hi = reinterpret_cast<std::uintptr_t>(std::min(e, b + last * segment_bytes_));
+#ifdef MADV_POPULATE_READ
+        ::madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_POPULATE_READ);
+#endif
+      }
+      for (std::size_t i = first; i < last; ++i) {
+        const char* p = b + i * segment_bytes_;
+        segment_newlines_[i] = countNewlines(p, p + std::min<std::size_t>(segment_bytes_, static_cast<std::size_t>(e - p)));
+      }
+    };
+    std::size_t nt = static_cast<std::size_t>(std::max(1, threads));
+    if (bytes < (std::size_t{4} << 20)) nt = 1;
+    nt = std::min(nt, std::max<std::size_t>(1, segments));
+    std::vector<std::thread> workers;
+    for (std::size_t t = 1; t < nt; ++t) {
+      try {
+        workers.emplace_back(count, segments * t / nt, segments * (t + 1) / nt);
+      } catch (const std::system_error&) {
+        count(segments * t / nt, segments * (t + 1) / nt);
+      }
     }
+    count(0, segments / nt);
+    for (auto& w : workers) w.join();
+    std::size_t n = 0;
+    for (const std::size_t c : segment_newlines_) n += c;
     if (e > b && e[-1] != '\n') ++n;
     lines_ = n;
   }
@@ -467,6 +495,16 @@ constexpr std::uint64_t kPow10u[17] = {1ull,
                                        1000000000000000ull,
                                        10000000000000000ull};
 
+/// 10^-40 .. 10^40 as the nearest doubles (the compiler rounds the literals).
+constexpr int kPowTableBias = 40;
+constexpr double kPow10Table[2 * kPowTableBias + 1] = {
+    1e-40, 1e-39, 1e-38, 1e-37, 1e-36, 1e-35, 1e-34, 1e-33, 1e-32, 1e-31, 1e-30, 1e-29, 1e-28, 1e-27,
+    1e-26, 1e-25, 1e-24, 1e-23, 1e-22, 1e-21, 1e-20, 1e-19, 1e-18, 1e-17, 1e-16, 1e-15, 1e-14, 1e-13,
+    1e-12, 1e-11, 1e-10, 1e-9,  1e-8,  1e-7,  1e-6,  1e-5,  1e-4,  1e-3,  1e-2,  1e-1,  1e0,   1e1,
+    1e2,   1e3,   1e4,   1e5,   1e6,   1e7,   1e8,   1e9,   1e10,  1e11,  1e12,  1e13,  1e14,  1e15,
+    1e16,  1e17,  1e18,  1e19,  1e20,  1e21,  1e22,  1e23,  1e24,  1e25,  1e26,  1e27,  1e28,  1e29,
+    1e30,  1e31,  1e32,  1e33,  1e34,  1e35,  1e36,  1e37,  1e38,  1e39,  1e40};
+
 /// "00" .. "99".
 constexpr char kDigitPairs[201] =
     "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
@@ -577,8 +615,10 @@ char* formatSignificant(char* p, char* last, double v, int digits) {
   const int biased = static_cast<int>(bits >> 52);  // 2^(biased - 1023) <= a (normal numbers)
   if (biased == 0) return std::to_chars(p, last, v, std::chars_format::general, digits).ptr;  // subnormal
   // Decimal exponent e with 10^e <= a < 10^(e+1): floor((biased - 1023) log10 2), low by at most
-  // one, then fixed by the digit count of m. (78913 / 2^18 = log10 2 to 6e-7; >> floors.)
+  // one (78913 / 2^18 = log10 2 to 6e-7; >> floors), raised by one without a branch where a
+  // reaches the next power of ten; the digit count of m below settles the rare exact boundary.
   int e = ((biased - 1023) * 78913) >> 18;
+  if (e >= -kPowTableBias && e + 1 <= kPowTableBias) e += a >= kPow10Table[e + 1 + kPowTableBias] ? 1 : 0;
   std::uint64_t m = 0;
   bool ok = false;
   for (int attempt = 0; attempt < 4 && !ok; ++attempt) {

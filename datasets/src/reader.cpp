@@ -155,7 +155,7 @@ ImuStream readImu(const fs::path& path, int threads) {
   const auto a = schema.requireBlock({"acc_x", "acc_y", "acc_z"});
   schema.check("t,gyro_x,gyro_y,gyro_z,acc_x,acc_y,acc_z");
   ImuStream imu;
-  const std::size_t n = csv.countLines();
+  const std::size_t n = csv.countLines(threads);
   imu.t.resize(n);
   imu.gyro.resize(n);
   imu.acc.resize(n);
@@ -169,7 +169,7 @@ ImuStream readImu(const fs::path& path, int threads) {
   return imu;
 }
 
-JointsFile openJoints(const fs::path& path, const RobotModel& robot, JointStream& js) {
+JointsFile openJoints(const fs::path& path, const RobotModel& robot, JointStream& js, int threads) {
   CsvFile csv = CsvFile::open(path);
   HeaderSchema schema(csv);
   const int t = schema.require("t");
@@ -206,7 +206,7 @@ JointsFile openJoints(const fs::path& path, const RobotModel& robot, JointStream
       if (cols[ju][k] < 0)
         throw csv.headerError(ErrorKind::kMissingColumn, first[ju], "joint '" + jn + "' lacks column '" + jn + kSuffix[k] + "'");
   }
-  const std::size_t n = csv.countLines();
+  const std::size_t n = csv.countLines(threads);
   js.t.resize(n);
   js.q.resize(nj, static_cast<Eigen::Index>(n));
   js.qd.resize(nj, static_cast<Eigen::Index>(n));
@@ -226,7 +226,7 @@ JointsFile openJoints(const fs::path& path, const RobotModel& robot, JointStream
 
 JointStream readJoints(const fs::path& path, const RobotModel& robot, int threads) {
   JointStream js;
-  JointsFile f = openJoints(path, robot, js);
+  JointsFile f = openJoints(path, robot, js, threads);
   f.csv.parseRowsInto(f.t_col, f.sinks, threads);
   return js;
 }
@@ -240,7 +240,7 @@ GroundTruthStream readGroundTruth(const fs::path& path, int threads) {
   const auto v = schema.optionalBlock({"vx", "vy", "vz"});
   schema.check("t,px,py,pz,qw,qx,qy,qz and optionally vx,vy,vz");
   GroundTruthStream gt;
-  const std::size_t n = csv.countLines();
+  const std::size_t n = csv.countLines(threads);
   gt.t.resize(n);
   gt.p_w_b.resize(n);
   gt.q_w_b.resize(n);
@@ -296,7 +296,7 @@ ContactStream readContacts(const fs::path& path, const RobotModel& robot, int th
         throw csv.headerError(ErrorKind::kMissingColumn, first[lu], "leg '" + ln + "' lacks column '" + ln + kSuffix[k] + "'");
   }
   ContactStream cs;
-  const std::size_t n = csv.countLines();
+  const std::size_t n = csv.countLines(threads);
   const auto nn = static_cast<Eigen::Index>(n);
   for (const auto& leg : robot.legs()) cs.feet.push_back(leg.name);
   cs.t.resize(n);
@@ -382,7 +382,7 @@ DatasetLoader::DatasetLoader(const fs::path& dir, int threads) {
   // joints.csv: the header now (its errors come before any estimator runs), the rows in the
   // background, in order, each block published as it is final. SensorPlayback needs the last time
   // stamp up front: from the last line, parsed alone.
-  detail::JointsFile joints = detail::openJoints(dir / "joints.csv", *ds_.robot, ds_.joints);
+  detail::JointsFile joints = detail::openJoints(dir / "joints.csv", *ds_.robot, ds_.joints, nt);
   const std::optional<double> t_last = joints.csv.lastLineValue(joints.t_col);
   std::shared_ptr<StreamProgress> progress;
   if (t_last) {

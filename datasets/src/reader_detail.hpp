@@ -14,14 +14,15 @@ namespace proprio::data::detail {
 DatasetMeta readMeta(const std::filesystem::path& meta_path);
 ImuStream readImu(const std::filesystem::path& path, int threads = 1);
 JointStream readJoints(const std::filesystem::path& path, const RobotModel& robot, int threads = 1);
-/// joints.csv opened, its header checked against the robot, `js` allocated for its rows, and
-/// where each column goes: readJoints without the parse of the rows.
+/// joints.csv opened, its header checked against the robot, its lines counted (on `threads`),
+/// `js` allocated for its rows, and where each column goes: readJoints without the parse of the
+/// rows.
 struct JointsFile {
   CsvFile csv;
   int t_col = 0;
   std::vector<CsvFile::ColumnSink> sinks;
 };
-JointsFile openJoints(const std::filesystem::path& path, const RobotModel& robot, JointStream& js);
+JointsFile openJoints(const std::filesystem::path& path, const RobotModel& robot, JointStream& js, int threads = 1);
 GroundTruthStream readGroundTruth(const std::filesystem::path& path, int threads = 1);
 ContactStream readContacts(const std::filesystem::path& path, const RobotModel& robot, int threads = 1);
 

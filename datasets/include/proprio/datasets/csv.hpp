@@ -64,8 +64,9 @@ class CsvFile {
     std::size_t stride = 1;
   };
   /// Number of lines after the header: the number of data rows when the file is valid, and the
-  /// number of rows the sinks of parseRowsInto must have room for.
-  std::size_t countLines() const;
+  /// number of rows the sinks of parseRowsInto must have room for. Counted once (on `threads`
+  /// threads for a large file), then remembered; not to be called from two threads at once.
+  std::size_t countLines(int threads = 1) const;
   /// parseRows with the values stored through one sink per column (sinks.size() == numColumns())
   /// instead of into values(); values() stays empty. Concurrency: up to `threads` threads, each
   /// on a block of at least `min_block_bytes` of whole lines (the tests make it small).
