@@ -3,7 +3,7 @@
 # simulates trot in place on rigid ground and on foam, runs every estimator (filter, fixed-lag,
 # batch) and prints z drift and ATE per estimator, and the ratio |fixed-lag z drift| / |filter z
 # drift| on foam that issue 6 bounds by 1/3. One seed is what the tests check; this shows how much
-# the result moves with the noise and the gait's phase.
+# the result moves with the sensor noise (the seed draws every noise source; the gait is the same).
 #   PROPRIO_SWEEP_SEEDS     seeds (default "1 2 3")
 #   PROPRIO_SWEEP_DURATION  seconds per log (default 300)
 #   PROPRIO_SWEEP_OUT       output folder (default out/sweep)
