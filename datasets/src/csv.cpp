@@ -530,11 +530,40 @@ inline char* digitsBackward(char* end, std::uint64_t x, int min_digits) {
   return q;
 }
 
+/// Writes exactly N decimal digits of x (x < 10^N, leading zeros included) ending just before
+/// `end`: a fixed number of steps (unrolled; 32-bit arithmetic while x fits).
+template <int N>
+inline void digitsExact(char* end, std::uint64_t x) {
+  if constexpr (N >= 10) {
+    // Low 8 digits, then the rest (< 10^(N-8) < 2^32 for N <= 17).
+    digitsExact<8>(end, x % 100000000u);
+    digitsExact<N - 8>(end - 8, x / 100000000u);
+  } else {
+    auto y = static_cast<std::uint32_t>(x);
+    char* q = end;
+    for (int i = 0; i < N / 2; ++i) {
+      q -= 2;
+      std::memcpy(q, kDigitPairs + 2 * (y % 100), 2);
+      y /= 100;
+    }
+    if constexpr (N % 2 == 1) *--q = static_cast<char>('0' + y);
+  }
+}
+
+/// The integer part of a fixed field: one digit mostly.
+inline char* writeInteger(char* p, char* last, std::uint64_t x) {
+  if (x < 10) {
+    *p++ = static_cast<char>('0' + x);
+    return p;
+  }
+  return std::to_chars(p, last, x).ptr;
+}
+
 /// hi + lo rounded to the nearest integer, ties to even, where hi + lo is exact, 0 <= hi < 2^52
 /// and |lo| <= ulp(hi) / 2 (only the sign of lo matters). Then hi - trunc(hi) - 0.5 is exact for
 /// hi >= 1 and a multiple of ulp(hi), so lo decides only an exact tie of hi itself; for hi < 1
 /// it is inexact but far from 0.
-inline std::uint64_t roundExact(double hi, double lo) {
+[[gnu::always_inline]] inline std::uint64_t roundExact(double hi, double lo) {
   const auto f = static_cast<std::uint64_t>(hi);
   const double d = (hi - static_cast<double>(f)) - 0.5;
   const bool up = d > 0.0 || (d == 0.0 && (lo > 0.0 || (lo == 0.0 && (f & 1u) != 0)));
@@ -543,7 +572,7 @@ inline std::uint64_t roundExact(double hi, double lo) {
 
 /// a * 10^k (a >= 0, |k| <= 22, result < 2^52) rounded to an integer exactly as printf rounds
 /// the decimal expansion of a (ties to even): the product's rounding error comes from fma.
-inline std::uint64_t roundScaled(double a, int k) {
+[[gnu::always_inline]] inline std::uint64_t roundScaled(double a, int k) {
   if (k >= 0) {
     const double p = kPow10[k];
     const double hi = a * p;
@@ -566,14 +595,14 @@ char* formatFixedT(char* p, char* last, double v) {
   }
   if (v < 0.0) *p++ = '-';
   constexpr std::uint64_t kScale = kPow10u[D];
-  p = std::to_chars(p, last, n / kScale).ptr;
+  p = writeInteger(p, last, n / kScale);
   if constexpr (D > 0) {
     const std::uint64_t frac = n % kScale;
     if (frac != 0) {
       // D digits (leading zeros included) in place, then the trailing zeros dropped.
       *p++ = '.';
       char* e = p + D;
-      digitsBackward(e, frac, D);
+      digitsExact<D>(e, frac);
       while (e[-1] == '0') --e;
       p = e;
     }
@@ -603,8 +632,50 @@ char* formatFixed(char* p, char* last, double v, int decimals) {
   }
 }
 
-char* formatSignificant(char* p, char* last, double v, int digits) {
-  if (digits < 1 || digits > 15) throw std::invalid_argument("CsvWriter::fieldSignificant: digits must be 1..15");
+/// Number of decimal digits of x (x < 10^17; 1 for 0).
+inline int decimalDigits(std::uint64_t x) {
+  int n = 1;
+  while (n < 17 && x >= kPow10u[n]) ++n;
+  return n;
+}
+
+/// std::to_chars' shortest round-trip text of v, fast when v has at most kMaxDecimals decimals
+/// (time stamps): the fewest decimals d with round(v 10^d) / 10^d == v (an exact test: both are
+/// exact doubles and the division is correctly rounded) give the shortest digits, and those are
+/// laid out as fixed exactly when to_chars would (fixed unless scientific is shorter). Otherwise,
+/// or where that reasoning does not apply, std::to_chars itself.
+char* formatShortestTime(char* p, char* last, double v) {
+  constexpr int kMaxDecimals = 6;
+  const double a = std::fabs(v);
+  if (a >= 1e-3 && a < 1e9) {  // |v| 10^6 < 2^53 and no exponent of three digits
+    for (int d = 0; d <= kMaxDecimals; ++d) {
+      const std::uint64_t n = roundScaled(a, d);
+      if (static_cast<double>(n) / kPow10[d] != a) continue;
+      // Significant digits P of n (d > 0: its last digit is not 0, else d - 1 decimals had done).
+      const int nd = decimalDigits(n);
+      int trailing = 0;
+      if (d == 0)
+        for (std::uint64_t x = n; x % 10 == 0 && x != 0; x /= 10) ++trailing;
+      const int significant = nd - trailing;
+      const int exponent = nd - 1 - d;
+      const int fixed_len = (nd > d ? nd - d : 1) + (d > 0 ? 1 + d : 0);
+      const int sci_len = significant + (significant > 1 ? 1 : 0) + 2 + (exponent <= -100 || exponent >= 100 ? 3 : 2);
+      if (fixed_len > sci_len) break;  // to_chars writes it in scientific form
+      if (v < 0.0) *p++ = '-';
+      p = std::to_chars(p, last, n / kPow10u[d]).ptr;
+      if (d > 0) {
+        *p++ = '.';
+        digitsBackward(p + d, n % kPow10u[d], d);
+        p += d;
+      }
+      return p;
+    }
+  }
+  return std::to_chars(p, last, v).ptr;
+}
+
+template <int digits>
+char* formatSignificantT(char* p, char* last, double v) {
   if (v == 0.0) {
     *p++ = '0';
     return p;
@@ -635,7 +706,7 @@ char* formatSignificant(char* p, char* last, double v, int digits) {
   if (!ok) return std::to_chars(p, last, v, std::chars_format::general, digits).ptr;
   // The digits of m, then the trailing zeros dropped (nd digits left).
   char d[32];
-  digitsBackward(d + digits, m, digits);
+  digitsExact<digits>(d + digits, m);
   int nd = digits;
   while (nd > 1 && d[nd - 1] == '0') --nd;
   // The caller leaves 40 bytes of room: copies are of a fixed 16 bytes (one move, no call) and the
@@ -650,9 +721,10 @@ char* formatSignificant(char* p, char* last, double v, int digits) {
     }
     *p++ = 'e';
     *p++ = e < 0 ? '-' : '+';
-    const int ae = e < 0 ? -e : e;
-    if (ae < 10) *p++ = '0';
-    p = std::to_chars(p, last, ae).ptr;
+    const int ae = e < 0 ? -e : e;  // < 400: at least two digits, as printf
+    if (ae >= 100) *p++ = static_cast<char>('0' + ae / 100);
+    std::memcpy(p, kDigitPairs + 2 * (ae % 100), 2);
+    p += 2;
   } else if (e >= 0) {  // ddd[.ddd]
     std::memcpy(p, d, 16);
     p += e + 1;
@@ -668,6 +740,27 @@ char* formatSignificant(char* p, char* last, double v, int digits) {
     p += nd;
   }
   return p;
+}
+
+char* formatSignificant(char* p, char* last, double v, int digits) {
+  switch (digits) {
+    case 1: return formatSignificantT<1>(p, last, v);
+    case 2: return formatSignificantT<2>(p, last, v);
+    case 3: return formatSignificantT<3>(p, last, v);
+    case 4: return formatSignificantT<4>(p, last, v);
+    case 5: return formatSignificantT<5>(p, last, v);
+    case 6: return formatSignificantT<6>(p, last, v);
+    case 7: return formatSignificantT<7>(p, last, v);
+    case 8: return formatSignificantT<8>(p, last, v);
+    case 9: return formatSignificantT<9>(p, last, v);
+    case 10: return formatSignificantT<10>(p, last, v);
+    case 11: return formatSignificantT<11>(p, last, v);
+    case 12: return formatSignificantT<12>(p, last, v);
+    case 13: return formatSignificantT<13>(p, last, v);
+    case 14: return formatSignificantT<14>(p, last, v);
+    case 15: return formatSignificantT<15>(p, last, v);
+    default: throw std::invalid_argument("CsvWriter::fieldSignificant: digits must be 1..15");
+  }
 }
 
 }  // namespace
@@ -720,6 +813,14 @@ void CsvWriter::fieldSignificant(double v, int digits) {
   if (!std::isfinite(v)) failNonFinite();
   char* const p = buf_.data() + len_;
   len_ = static_cast<std::size_t>(formatSignificant(p, p + 40, v, digits) - buf_.data());
+}
+
+void CsvWriter::fieldTime(double v) {
+  ensure(40);
+  separate();
+  if (!std::isfinite(v)) failNonFinite();
+  char* const p = buf_.data() + len_;
+  len_ = static_cast<std::size_t>(formatShortestTime(p, p + 40, v) - buf_.data());
 }
 
 void CsvWriter::field(long long v) {

@@ -131,7 +131,7 @@ void writeTrajectoryCsv(const Trajectory& traj, const std::filesystem::path& pat
   CsvWriter w(fileLabel(path), kWriterReserve);
   w.header(cols);
   for (std::size_t k = 0; k < traj.size(); ++k) {
-    w.field(traj.t[k]);
+    w.fieldTime(traj.t[k]);
     putFixed(w, traj.p_w_b[k], kMetreDecimals);
     const Quat& q = traj.q_w_b[k];
     putQuatFixed(w, q.w(), q.x(), q.y(), q.z());
@@ -148,7 +148,7 @@ void writeTrajectoryTum(const Trajectory& traj, const std::filesystem::path& pat
   detail::AtomicFileWriter file(path);
   CsvWriter w(fileLabel(path), kWriterReserve, ' ');
   for (std::size_t k = 0; k < traj.size(); ++k) {
-    w.field(traj.t[k]);
+    w.fieldTime(traj.t[k]);
     putFixed(w, traj.p_w_b[k], kMetreDecimals);
     const Quat& q = traj.q_w_b[k];
     putQuatFixed(w, q.x(), q.y(), q.z(), q.w());
@@ -223,7 +223,7 @@ void writeContactsCsv(const ContactEstimates& c, const std::filesystem::path& pa
   CsvWriter w(fileLabel(path), kWriterReserve);
   w.header(cols);
   for (Eigen::Index k = 0; k < nn; ++k) {
-    w.field(c.t[static_cast<std::size_t>(k)]);
+    w.fieldTime(c.t[static_cast<std::size_t>(k)]);
     for (Eigen::Index f = 0; f < nf; ++f) {
       w.field(static_cast<long long>(c.alpha(f, k) != 0 ? 1 : 0));
       w.fieldFixed(c.force_norm(f, k), kForceDecimals);
@@ -312,7 +312,7 @@ void writeLegOdometryCsv(const LegOdometryLog& lo, const std::filesystem::path& 
   CsvWriter w(fileLabel(path), kWriterReserve);
   w.header({"t", "vx_b", "vy_b", "vz_b", "vx_w", "vy_w", "vz_w", "n_stance"});
   for (std::size_t k = 0; k < n; ++k) {
-    w.field(lo.t[k]);
+    w.fieldTime(lo.t[k]);
     putFixed(w, lo.v_b[k], kMetreDecimals);
     putFixed(w, lo.v_w[k], kMetreDecimals);
     w.field(static_cast<long long>(lo.n_stance[k]));

@@ -316,3 +316,31 @@ TEST(Csv, FieldSignificantRoundsToTheDigits) {
     }
   }
 }
+
+TEST(Csv, FieldTimeIsFieldsShortestText) {
+  // The fast path for time stamps writes exactly what field() (std::to_chars) writes.
+  std::vector<double> values = {0.0, -0.0, 1e-3, 0.001, 1e-4, 0.0005, 1.0, 10.0, 100.0, 1000.0, 10000.0, 1e5, 1e6, 123456.0,
+                                300.0, 299.999, 0.1 + 0.2, 1.0 / 3.0, 5e-324, 1e300, 999999999.999999, 1e9, 0.5, 2.5, -12.345};
+  double acc = 0.0;
+  for (int k = 0; k < 300000; k += 7) {
+    values.push_back(0.001 * k);            // a millisecond grid, as products
+    values.push_back(k / 1000.0);           // ... as quotients
+    values.push_back(12.3456789 + 0.004 * k);  // with an offset
+    values.push_back(k * 1e-6);             // micro-seconds
+  }
+  for (int k = 0; k < 20000; ++k) values.push_back(acc += 0.001);  // accumulated: long decimals
+  std::mt19937_64 rng(8);
+  for (int i = 0; i < 20000; ++i) {
+    double v;
+    std::uint64_t bits = rng();
+    std::memcpy(&v, &bits, sizeof v);
+    if (std::isfinite(v)) values.push_back(v);
+    values.push_back(std::ldexp(static_cast<double>(rng() % 1000000), -static_cast<int>(rng() % 30)));
+  }
+  for (const double v : values) {
+    CsvWriter a("a.csv"), b("b.csv");
+    a.field(v);
+    b.fieldTime(v);
+    ASSERT_EQ(a.str(), b.str()) << v;
+  }
+}

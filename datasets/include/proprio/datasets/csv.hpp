@@ -135,6 +135,9 @@ class CsvWriter {
 
   void header(const std::vector<std::string>& columns);
   void field(double v);
+  /// The same text as field(v), several times faster when v has at most 6 decimals (time
+  /// stamps on a micro-second grid); as fast otherwise.
+  void fieldTime(double v);
   void field(long long v);
   /// v rounded to `decimals` (0..15) digits after the point, correctly (as printf's %.<d>f, ties
   /// to even), trailing zeros and a bare point dropped, no "-0": 1.25 -> "1.25", -1.2e-12 at 9
