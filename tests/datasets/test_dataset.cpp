@@ -34,6 +34,23 @@ void expectBitEqual(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
   EXPECT_EQ(std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())), 0);
 }
 
+/// The sensor streams (imu, joints) of two datasets, bit for bit.
+void expectSameSensors(const Dataset& a, const Dataset& b) {
+  expectBitEqual(a.imu.t, b.imu.t);
+  expectBitEqual(a.imu.gyro, b.imu.gyro);
+  expectBitEqual(a.imu.acc, b.imu.acc);
+  expectBitEqual(a.joints.t, b.joints.t);
+  expectBitEqual(a.joints.q, b.joints.q);
+  expectBitEqual(a.joints.qd, b.joints.qd);
+  expectBitEqual(a.joints.tau, b.joints.tau);
+}
+
+/// The first n quaternions of a and b, bit for bit.
+void expectSameQuaternions(const std::vector<Quat>& a, const std::vector<Quat>& b, std::size_t n) {
+  for (std::size_t k = 0; k < n; ++k)
+    EXPECT_EQ(std::memcmp(a[k].coeffs().data(), b[k].coeffs().data(), 4 * sizeof(double)), 0);
+}
+
 const char* kFiles[] = {"meta.yaml", "imu.csv", "joints.csv", "groundtruth.csv", "contacts.csv"};
 
 /// A size the compiler cannot fold (keeps test allocations from being elided).
@@ -68,19 +85,12 @@ TEST(Dataset, RoundTripIsBitIdentical) {
   EXPECT_EQ(back.meta.description, ds.meta.description);
   EXPECT_EQ(back.meta.source, ds.meta.source);
 
-  expectBitEqual(back.imu.t, ds.imu.t);
-  expectBitEqual(back.imu.gyro, ds.imu.gyro);
-  expectBitEqual(back.imu.acc, ds.imu.acc);
-  expectBitEqual(back.joints.t, ds.joints.t);
-  expectBitEqual(back.joints.q, ds.joints.q);
-  expectBitEqual(back.joints.qd, ds.joints.qd);
-  expectBitEqual(back.joints.tau, ds.joints.tau);
+  expectSameSensors(back, ds);
   ASSERT_TRUE(back.groundtruth.has_value());
   expectBitEqual(back.groundtruth->t, ds.groundtruth->t);
   expectBitEqual(back.groundtruth->p_w_b, ds.groundtruth->p_w_b);
   expectBitEqual(back.groundtruth->v_w_b, ds.groundtruth->v_w_b);
-  for (std::size_t k = 0; k < ds.groundtruth->size(); ++k)
-    EXPECT_EQ(std::memcmp(back.groundtruth->q_w_b[k].coeffs().data(), ds.groundtruth->q_w_b[k].coeffs().data(), 4 * sizeof(double)), 0);
+  expectSameQuaternions(back.groundtruth->q_w_b, ds.groundtruth->q_w_b, ds.groundtruth->size());
   ASSERT_TRUE(back.contacts.has_value());
   EXPECT_EQ(back.contacts->feet, ds.contacts->feet);
   expectBitEqual(back.contacts->t, ds.contacts->t);
@@ -348,18 +358,11 @@ void expectSameError(const std::optional<InputError>& a, const std::optional<Inp
 }
 
 void expectSameDataset(const Dataset& a, const Dataset& b) {
-  expectBitEqual(a.imu.t, b.imu.t);
-  expectBitEqual(a.imu.gyro, b.imu.gyro);
-  expectBitEqual(a.imu.acc, b.imu.acc);
-  expectBitEqual(a.joints.t, b.joints.t);
-  expectBitEqual(a.joints.q, b.joints.q);
-  expectBitEqual(a.joints.qd, b.joints.qd);
-  expectBitEqual(a.joints.tau, b.joints.tau);
+  expectSameSensors(a, b);
   ASSERT_EQ(a.groundtruth.has_value(), b.groundtruth.has_value());
   expectBitEqual(a.groundtruth->t, b.groundtruth->t);
   expectBitEqual(a.groundtruth->p_w_b, b.groundtruth->p_w_b);
-  for (std::size_t k = 0; k < a.groundtruth->size(); ++k)
-    EXPECT_EQ(std::memcmp(a.groundtruth->q_w_b[k].coeffs().data(), b.groundtruth->q_w_b[k].coeffs().data(), 4 * sizeof(double)), 0);
+  expectSameQuaternions(a.groundtruth->q_w_b, b.groundtruth->q_w_b, a.groundtruth->size());
   ASSERT_EQ(a.contacts.has_value(), b.contacts.has_value());
   EXPECT_TRUE(a.contacts->contact == b.contacts->contact);
   expectBitEqual(a.contacts->force_w, b.contacts->force_w);
