@@ -277,14 +277,18 @@ TEST(Malformed, EveryCaseNamesKindFileLineAndColumn) {
     ASSERT_NO_THROW(readDataset(dir));  // valid before the corruption
     const Pos want = c.corrupt(dir);
     const std::string want_file = (dir / c.file).string();
-    try {
-      readDataset(dir);
-      ADD_FAILURE() << "no InputError";
-    } catch (const InputError& e) {
+    // The error names the case's kind, file, line and column.
+    const auto expectAsWanted = [&](const InputError& e) {
       EXPECT_EQ(e.kind(), c.kind) << e.what();
       EXPECT_EQ(e.file(), want_file) << e.what();
       EXPECT_EQ(e.line(), want.line) << e.what();
       EXPECT_EQ(e.column(), want.column) << e.what();
+    };
+    try {
+      readDataset(dir);
+      ADD_FAILURE() << "no InputError";
+    } catch (const InputError& e) {
+      expectAsWanted(e);
       EXPECT_FALSE(e.message().empty());
     }
     // The two-step loader of `proprio run` reports the same error (at construction or finish()).
@@ -293,17 +297,11 @@ TEST(Malformed, EveryCaseNamesKindFileLineAndColumn) {
       loader.finish();
       ADD_FAILURE() << "no InputError from DatasetLoader";
     } catch (const InputError& e) {
-      EXPECT_EQ(e.kind(), c.kind) << e.what();
-      EXPECT_EQ(e.file(), want_file) << e.what();
-      EXPECT_EQ(e.line(), want.line) << e.what();
-      EXPECT_EQ(e.column(), want.column) << e.what();
+      expectAsWanted(e);
     }
     const auto errors = validateDataset(dir);
     ASSERT_EQ(errors.size(), 1u);
-    EXPECT_EQ(errors[0].kind(), c.kind);
-    EXPECT_EQ(errors[0].file(), want_file);
-    EXPECT_EQ(errors[0].line(), want.line);
-    EXPECT_EQ(errors[0].column(), want.column);
+    expectAsWanted(errors[0]);
   }
 }
 
