@@ -114,48 +114,118 @@ void Trajectory::reserve(std::size_t n, bool with_biases, bool with_covariance) 
   }
 }
 
+// One State for every Rows type; each specialisation uses the members it needs.
+template <class Rows>
+struct OutputFileStream<Rows>::State {
+  std::filesystem::path path;
+  detail::AtomicFileWriter file;
+  char sep;
+  CsvWriter w;  ///< the header, then the rows append() formats
+  bool tum = false;
+  std::vector<std::size_t> blocks;  ///< trajectory.csv: optional blocks present, in file order
+  std::vector<std::string> feet;    ///< contacts.csv: feet in column order
+  bool with_weight = false;         ///< contacts.csv: .weight columns
+  State(const std::filesystem::path& p, char separator)
+      : path(p), file(p), sep(separator), w(fileLabel(p), kWriterReserve, separator) {}
+};
+
+template <class Rows>
+OutputFileStream<Rows>::~OutputFileStream() = default;
+
+template <class Rows>
+void OutputFileStream<Rows>::append(const Rows& rows, std::size_t begin, std::size_t end) {
+  if (begin > end || end > rows.size()) throw std::invalid_argument(s_->path.string() + ": rows out of range");
+  constexpr std::size_t kRowsPerDrain = 2048;  // then the text goes to the file
+  for (std::size_t b = begin; b < end;) {
+    const std::size_t e = std::min(end, b + kRowsPerDrain);
+    put(s_->w, rows, b, e);
+    s_->file.drain(s_->w, kChunkBytes);
+    b = e;
+  }
+}
+
+template <class Rows>
+void OutputFileStream<Rows>::commit() {
+  s_->file.commit(s_->w);
+}
+
+template <class Rows>
+std::unique_ptr<CsvWriter> OutputFileStream<Rows>::pieceWriter() const {
+  return std::make_unique<CsvWriter>(fileLabel(s_->path), kWriterReserve, s_->sep);
+}
+
+template <class Rows>
+void OutputFileStream<Rows>::format(CsvWriter& piece, const Rows& rows, std::size_t begin, std::size_t end) const {
+  if (begin > end || end > rows.size()) throw std::invalid_argument(s_->path.string() + ": rows out of range");
+  put(piece, rows, begin, end);
+}
+
+template <class Rows>
+void OutputFileStream<Rows>::write(const CsvWriter& piece) {
+  s_->file.drain(s_->w, 0);  // the header, before the first piece
+  s_->file.write(piece.str());
+}
+
 // ------------------------------------------------------------------------------------------------
 // trajectory.csv and .tum
 // ------------------------------------------------------------------------------------------------
-void writeTrajectoryCsv(const Trajectory& traj, const std::filesystem::path& path) {
-  checkTrajectory(traj, path);
+template <>
+OutputFileStream<Trajectory>::OutputFileStream(const std::filesystem::path& path, const Trajectory& layout, bool tum) {
+  checkTrajectory(layout, path);
+  s_ = std::make_unique<State>(path, tum ? ' ' : ',');
+  s_->tum = tum;
+  if (tum) return;  // no header
   std::vector<std::string> cols{"t", "px", "py", "pz", "qw", "qx", "qy", "qz", "vx", "vy", "vz"};
-  std::vector<std::pair<std::size_t, const std::vector<Vec3>*>> extra;  // (block index, values)
   const auto& blocks = trajectoryOptionalBlocks();
   for (std::size_t b = 0; b < blocks.size(); ++b) {
-    if ((traj.*(blocks[b].member)).empty()) continue;
+    if ((layout.*(blocks[b].member)).empty()) continue;
     cols.insert(cols.end(), blocks[b].names.begin(), blocks[b].names.end());
-    extra.emplace_back(b, &(traj.*(blocks[b].member)));
+    s_->blocks.push_back(b);
   }
-  detail::AtomicFileWriter file(path);
-  CsvWriter w(fileLabel(path), kWriterReserve);
-  w.header(cols);
-  for (std::size_t k = 0; k < traj.size(); ++k) {
+  s_->w.header(cols);
+}
+
+template <>
+void OutputFileStream<Trajectory>::put(CsvWriter& w, const Trajectory& traj, std::size_t begin, std::size_t end) const {
+  checkTrajectory(traj, s_->path);
+  if (s_->tum) {
+    for (std::size_t k = begin; k < end; ++k) {
+      w.fieldTime(traj.t[k]);
+      putFixed(w, traj.p_w_b[k], kMetreDecimals);
+      const Quat& q = traj.q_w_b[k];
+      putQuatFixed(w, q.x(), q.y(), q.z(), q.w());
+      w.endRow();
+    }
+    return;
+  }
+  if (begin == end) return;
+  const auto& blocks = trajectoryOptionalBlocks();
+  for (std::size_t b = 0; b < blocks.size(); ++b)
+    if ((traj.*(blocks[b].member)).empty() == (std::find(s_->blocks.begin(), s_->blocks.end(), b) != s_->blocks.end()))
+      throw std::invalid_argument(s_->path.string() + ": a chunk's optional blocks differ from the first chunk's");
+  std::array<const std::vector<Vec3>*, 7> extra{};
+  for (std::size_t i = 0; i < s_->blocks.size(); ++i) extra[i] = &(traj.*(blocks[s_->blocks[i]].member));
+  for (std::size_t k = begin; k < end; ++k) {
     w.fieldTime(traj.t[k]);
     putFixed(w, traj.p_w_b[k], kMetreDecimals);
     const Quat& q = traj.q_w_b[k];
     putQuatFixed(w, q.w(), q.x(), q.y(), q.z());
     putFixed(w, traj.v_w_b[k], kMetreDecimals);
-    for (const auto& [b, e] : extra) putBlock(w, b, (*e)[k]);
+    for (std::size_t i = 0; i < s_->blocks.size(); ++i) putBlock(w, s_->blocks[i], (*extra[i])[k]);
     w.endRow();
-    file.drain(w, kChunkBytes);
   }
-  file.commit(w);
+}
+
+void writeTrajectoryCsv(const Trajectory& traj, const std::filesystem::path& path) {
+  OutputFileStream<Trajectory> out(path, traj);
+  out.append(traj, 0, traj.size());
+  out.commit();
 }
 
 void writeTrajectoryTum(const Trajectory& traj, const std::filesystem::path& path) {
-  checkTrajectory(traj, path);
-  detail::AtomicFileWriter file(path);
-  CsvWriter w(fileLabel(path), kWriterReserve, ' ');
-  for (std::size_t k = 0; k < traj.size(); ++k) {
-    w.fieldTime(traj.t[k]);
-    putFixed(w, traj.p_w_b[k], kMetreDecimals);
-    const Quat& q = traj.q_w_b[k];
-    putQuatFixed(w, q.x(), q.y(), q.z(), q.w());
-    w.endRow();
-    file.drain(w, kChunkBytes);
-  }
-  file.commit(w);
+  OutputFileStream<Trajectory> out(path, traj, /*tum=*/true);
+  out.append(traj, 0, traj.size());
+  out.commit();
 }
 
 Trajectory readTrajectoryCsv(const std::filesystem::path& path) {
@@ -202,37 +272,60 @@ Trajectory readTrajectoryCsv(const std::filesystem::path& path) {
 // ------------------------------------------------------------------------------------------------
 // contacts.csv (estimates)
 // ------------------------------------------------------------------------------------------------
-void writeContactsCsv(const ContactEstimates& c, const std::filesystem::path& path) {
-  const std::size_t n = c.size();
+namespace {
+
+void checkContacts(const ContactEstimates& c, const std::filesystem::path& path) {
   const auto nf = static_cast<Eigen::Index>(c.feet.size());
-  const auto nn = static_cast<Eigen::Index>(n);
+  const auto nn = static_cast<Eigen::Index>(c.size());
   if (c.alpha.rows() != nf || c.alpha.cols() != nn)
     throw std::invalid_argument(path.string() + ": alpha must be feet x samples");
   if (c.force_norm.rows() != nf || c.force_norm.cols() != nn)
     throw std::invalid_argument(path.string() + ": force_norm must be feet x samples");
-  const bool with_weight = c.weight.size() != 0;
-  if (with_weight && (c.weight.rows() != nf || c.weight.cols() != nn))
+  if (c.weight.size() != 0 && (c.weight.rows() != nf || c.weight.cols() != nn))
     throw std::invalid_argument(path.string() + ": weight must be feet x samples or empty");
+}
+
+}  // namespace
+
+template <>
+OutputFileStream<ContactEstimates>::OutputFileStream(const std::filesystem::path& path, const ContactEstimates& layout,
+                                                     bool /*tum*/) {
+  checkContacts(layout, path);
+  s_ = std::make_unique<State>(path, ',');
+  s_->feet = layout.feet;
+  s_->with_weight = layout.weight.size() != 0;
   std::vector<std::string> cols{"t"};
-  for (const auto& f : c.feet) {
+  for (const auto& f : layout.feet) {
     cols.push_back(f + ".alpha");
     cols.push_back(f + ".force");
-    if (with_weight) cols.push_back(f + ".weight");
+    if (s_->with_weight) cols.push_back(f + ".weight");
   }
-  detail::AtomicFileWriter file(path);
-  CsvWriter w(fileLabel(path), kWriterReserve);
-  w.header(cols);
-  for (Eigen::Index k = 0; k < nn; ++k) {
+  s_->w.header(cols);
+}
+
+template <>
+void OutputFileStream<ContactEstimates>::put(CsvWriter& w, const ContactEstimates& c, std::size_t begin,
+                                             std::size_t end) const {
+  checkContacts(c, s_->path);
+  if (begin == end) return;
+  if (c.feet != s_->feet || (c.weight.size() != 0) != s_->with_weight)
+    throw std::invalid_argument(s_->path.string() + ": a chunk's feet or weights differ from the first chunk's");
+  const auto nf = static_cast<Eigen::Index>(c.feet.size());
+  for (auto k = static_cast<Eigen::Index>(begin); k < static_cast<Eigen::Index>(end); ++k) {
     w.fieldTime(c.t[static_cast<std::size_t>(k)]);
     for (Eigen::Index f = 0; f < nf; ++f) {
       w.field(static_cast<long long>(c.alpha(f, k) != 0 ? 1 : 0));
       w.fieldFixed(c.force_norm(f, k), kForceDecimals);
-      if (with_weight) w.fieldFixed(c.weight(f, k), kWeightDecimals);
+      if (s_->with_weight) w.fieldFixed(c.weight(f, k), kWeightDecimals);
     }
     w.endRow();
-    file.drain(w, kChunkBytes);
   }
-  file.commit(w);
+}
+
+void writeContactsCsv(const ContactEstimates& c, const std::filesystem::path& path) {
+  OutputFileStream<ContactEstimates> out(path, c);
+  out.append(c, 0, c.size());
+  out.commit();
 }
 
 ContactEstimates readContactsCsv(const std::filesystem::path& path) {
@@ -303,24 +396,47 @@ ContactEstimates readContactsCsv(const std::filesystem::path& path) {
 // ------------------------------------------------------------------------------------------------
 // legodom.csv
 // ------------------------------------------------------------------------------------------------
-void writeLegOdometryCsv(const LegOdometryLog& lo, const std::filesystem::path& path) {
+namespace {
+
+void checkLegOdometry(const LegOdometryLog& lo, const std::filesystem::path& path) {
   const std::size_t n = lo.size();
   requireSize(lo.v_b.size(), n, "v_b", path);
   requireSize(lo.v_w.size(), n, "v_w", path);
   requireSize(lo.n_stance.size(), n, "n_stance", path);
-  detail::AtomicFileWriter file(path);
-  CsvWriter w(fileLabel(path), kWriterReserve);
-  w.header({"t", "vx_b", "vy_b", "vz_b", "vx_w", "vy_w", "vz_w", "n_stance"});
-  for (std::size_t k = 0; k < n; ++k) {
+}
+
+}  // namespace
+
+template <>
+OutputFileStream<LegOdometryLog>::OutputFileStream(const std::filesystem::path& path, const LegOdometryLog& layout,
+                                                   bool /*tum*/) {
+  checkLegOdometry(layout, path);
+  s_ = std::make_unique<State>(path, ',');
+  s_->w.header({"t", "vx_b", "vy_b", "vz_b", "vx_w", "vy_w", "vz_w", "n_stance"});
+}
+
+template <>
+void OutputFileStream<LegOdometryLog>::put(CsvWriter& w, const LegOdometryLog& lo, std::size_t begin,
+                                           std::size_t end) const {
+  checkLegOdometry(lo, s_->path);
+  for (std::size_t k = begin; k < end; ++k) {
     w.fieldTime(lo.t[k]);
     putFixed(w, lo.v_b[k], kMetreDecimals);
     putFixed(w, lo.v_w[k], kMetreDecimals);
     w.field(static_cast<long long>(lo.n_stance[k]));
     w.endRow();
-    file.drain(w, kChunkBytes);
   }
-  file.commit(w);
 }
+
+void writeLegOdometryCsv(const LegOdometryLog& lo, const std::filesystem::path& path) {
+  OutputFileStream<LegOdometryLog> out(path, lo);
+  out.append(lo, 0, lo.size());
+  out.commit();
+}
+
+template class OutputFileStream<Trajectory>;
+template class OutputFileStream<ContactEstimates>;
+template class OutputFileStream<LegOdometryLog>;
 
 LegOdometryLog readLegOdometryCsv(const std::filesystem::path& path) {
   CsvFile csv = CsvFile::open(path);

@@ -4,7 +4,10 @@
 // the same bytes again. The readers are strict.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
+#include <limits>
+#include <memory>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -271,6 +274,96 @@ TEST(Outputs, WriterRefusesNonFinite) {
   EXPECT_EQ(e.kind(), ErrorKind::kNonFinite);
   EXPECT_EQ(e.line(), 4);  // header, then rows 0, 1, 2
   EXPECT_FALSE(fs::exists(d / "trajectory.csv"));
+}
+
+// OutputFileStream in pieces, as `proprio run` writes while an estimator runs: pieces formatted
+// in any order on their own writers and written in row order give the one-shot writer's bytes,
+// and so do consecutive appends of row ranges.
+template <class Rows>
+std::string writtenInPieces(const fs::path& path, const Rows& rows, int header_lines, bool tum, std::size_t piece_rows) {
+  OutputFileStream<Rows> out(path, rows, tum);
+  std::vector<std::unique_ptr<CsvWriter>> pieces;
+  const std::size_t n = rows.size();
+  for (std::size_t b = 0; b < n; b += piece_rows) pieces.push_back(out.pieceWriter());
+  for (std::size_t j = pieces.size(); j-- > 0;) {  // last piece first
+    const std::size_t b = j * piece_rows;
+    pieces[j]->restartAt(header_lines + static_cast<int>(b) + 1);
+    out.format(*pieces[j], rows, b, std::min(n, b + piece_rows));
+  }
+  for (const auto& piece : pieces) out.write(*piece);
+  out.commit();
+  return slurp(path);
+}
+
+template <class Rows>
+std::string writtenInRanges(const fs::path& path, const Rows& rows, bool tum, std::size_t range_rows) {
+  OutputFileStream<Rows> out(path, rows, tum);
+  for (std::size_t b = 0; b < rows.size(); b += range_rows) out.append(rows, b, std::min(rows.size(), b + range_rows));
+  out.commit();
+  return slurp(path);
+}
+
+TEST(Outputs, PiecesAndRangesGiveTheOneShotBytes) {
+  const fs::path d = tempDir("pieces");
+  for (bool full : {false, true}) {
+    SCOPED_TRACE(full ? "all blocks" : "required blocks");
+    const Trajectory tr = randomTrajectory(1000, full, 7);
+    writeTrajectoryCsv(tr, d / "one.csv");
+    writeTrajectoryTum(tr, d / "one.tum");
+    const std::string csv = slurp(d / "one.csv"), tum = slurp(d / "one.tum");
+    EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1001);
+    for (std::size_t rows : {1, 137, 999, 1000, 4096}) {
+      SCOPED_TRACE(rows);
+      EXPECT_EQ(writtenInPieces(d / "p.csv", tr, 1, false, rows), csv);
+      EXPECT_EQ(writtenInPieces(d / "p.tum", tr, 0, true, rows), tum);
+      EXPECT_EQ(writtenInRanges(d / "r.csv", tr, false, rows), csv);
+      EXPECT_EQ(writtenInRanges(d / "r.tum", tr, true, rows), tum);
+    }
+  }
+  ContactEstimates c;
+  c.feet = {"LF", "RF"};
+  c.alpha.resize(2, 500);
+  c.force_norm.resize(2, 500);
+  c.weight.resize(2, 500);
+  LegOdometryLog lo;
+  for (int k = 0; k < 500; ++k) {
+    c.t.push_back(0.001 * k);
+    lo.t.push_back(0.001 * k);
+    for (int f = 0; f < 2; ++f) {
+      c.alpha(f, k) = (k / 7 + f) % 2;
+      c.force_norm(f, k) = 0.37 * k + f;
+      c.weight(f, k) = 1.0 / (1.0 + k + f);
+    }
+    lo.v_b.emplace_back(0.01 * k, -0.02 * k, 1.0 / (k + 1));
+    lo.v_w.emplace_back(-0.01 * k, 0.5, 2.0 / (k + 1));
+    lo.n_stance.push_back(k % 5);
+  }
+  writeContactsCsv(c, d / "one_contacts.csv");
+  writeLegOdometryCsv(lo, d / "one_legodom.csv");
+  for (std::size_t rows : {1, 64, 499, 500}) {
+    SCOPED_TRACE(rows);
+    EXPECT_EQ(writtenInPieces(d / "p_contacts.csv", c, 1, false, rows), slurp(d / "one_contacts.csv"));
+    EXPECT_EQ(writtenInRanges(d / "r_contacts.csv", c, false, rows), slurp(d / "one_contacts.csv"));
+    EXPECT_EQ(writtenInPieces(d / "p_legodom.csv", lo, 1, false, rows), slurp(d / "one_legodom.csv"));
+    EXPECT_EQ(writtenInRanges(d / "r_legodom.csv", lo, false, rows), slurp(d / "one_legodom.csv"));
+  }
+}
+
+TEST(Outputs, PieceErrorNamesTheLineOfTheWholeFile) {
+  const fs::path d = tempDir("piece_error");
+  Trajectory tr = randomTrajectory(600, true, 3);
+  tr.var_v[300].z() = std::numeric_limits<double>::infinity();
+  const InputError whole = expectInputError([&] { writeTrajectoryCsv(tr, d / "t.csv"); });
+  EXPECT_EQ(whole.line(), 302);  // header, then rows 0..300
+  OutputFileStream<Trajectory> out(d / "p.csv", tr);
+  auto piece = out.pieceWriter();
+  piece->restartAt(1 + 256 + 1);  // rows [256, 384)
+  const InputError e = expectInputError([&] { out.format(*piece, tr, 256, 384); });
+  EXPECT_EQ(e.kind(), whole.kind());
+  EXPECT_EQ(e.line(), whole.line());
+  EXPECT_EQ(e.column(), whole.column());
+  EXPECT_EQ(e.message(), whole.message());
+  EXPECT_THROW(out.append(tr, 500, 601), std::invalid_argument);  // past the rows
 }
 
 TEST(Outputs, StrictReaders) {

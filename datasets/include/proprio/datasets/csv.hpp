@@ -157,6 +157,14 @@ class CsvWriter {
   std::string take();
   /// Forgets the text so far (after it has been written out); line numbers keep counting.
   void clear();
+  /// Forgets the text so far and counts lines from `line` on (a writer formatting one piece of
+  /// a file, whose first row is that line of the file).
+  void restartAt(int line) {
+    clear();
+    row_started_ = false;
+    fields_in_row_ = 0;
+    line_ = line;
+  }
   std::size_t sizeBytes() const { return len_; }
 
  private:

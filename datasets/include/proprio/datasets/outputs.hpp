@@ -5,12 +5,15 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "proprio/core/so3.hpp"
 
 namespace proprio::data {
+
+class CsvWriter;
 
 /// An estimator's trajectory at its output time stamps (the IMU rate for every proprio
 /// estimator). Optional blocks are empty vectors when the estimator does not provide them;
@@ -50,6 +53,38 @@ struct LegOdometryLog {
   std::vector<Vec3> v_w;      ///< the same rotated into the world with the estimated attitude [m/s]
   std::vector<int> n_stance;  ///< number of stance legs used (0 = no measurement)
   std::size_t size() const { return t.size(); }
+};
+
+/// Writes one output file in pieces, for outputs still being computed (`proprio run` writes the
+/// rows an estimator has finished while it computes the next): append() consecutive row ranges
+/// [begin, end) of `rows` (the object whose blocks fix the header at construction, or one with
+/// the same blocks), then commit(). Reads only rows [begin, end) and the blocks' sizes, so another
+/// thread may write later rows of the same object meanwhile if it does not resize it. The file
+/// appears at `path` only on commit() (atomic); destroyed without commit() it leaves nothing.
+/// The write* functions below are one append() of every row. `Rows` is Trajectory
+/// (trajectory.csv, or trajectory.tum with `tum`), ContactEstimates or LegOdometryLog.
+template <class Rows>
+class OutputFileStream {
+ public:
+  OutputFileStream(const std::filesystem::path& path, const Rows& layout, bool tum = false);
+  ~OutputFileStream();
+  OutputFileStream(const OutputFileStream&) = delete;
+  OutputFileStream& operator=(const OutputFileStream&) = delete;
+  void append(const Rows& rows, std::size_t begin, std::size_t end);
+  void commit();
+
+  /// For formatting pieces of the file on several threads: a writer for pieces, the text of rows
+  /// [begin, end) into `piece` as append() would write it (const: the file is not touched; errors
+  /// name the rows' lines), and write(piece) to add the pieces' texts to the file in row order.
+  std::unique_ptr<CsvWriter> pieceWriter() const;
+  void format(CsvWriter& piece, const Rows& rows, std::size_t begin, std::size_t end) const;
+  void write(const CsvWriter& piece);
+
+ private:
+  /// Checks rows [begin, end) against the layout and formats them into w.
+  void put(CsvWriter& w, const Rows& rows, std::size_t begin, std::size_t end) const;
+  struct State;
+  std::unique_ptr<State> s_;
 };
 
 void writeTrajectoryCsv(const Trajectory& traj, const std::filesystem::path& path);
