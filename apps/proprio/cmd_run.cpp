@@ -8,14 +8,18 @@
 //
 // Pipeline (what runs at the same time): the sensor streams (imu.csv, joints.csv) are parsed on
 // every core; the estimators start as soon as they are in memory while groundtruth.csv and
-// contacts.csv are parsed on a background thread; an estimator's output files are formatted and
-// written each on its own thread while its metrics are computed. Every file's bytes depend only on
+// contacts.csv are parsed on a background thread; an estimator that passes its rows in chunks
+// (the filter) has its output files formatted and written on a writer thread while it runs, once
+// the sensor streams are in memory (StreamedOutputs); after it, the metrics are computed while the
+// writer thread goes on, and the files left are finished on both threads. Every file's bytes depend only on
 // the data, never on thread timing, and the error reported for a bad input is the one a sequential
 // run reports (the dataset's, in file order, then run.json's, then the estimator's).
 // `--timings` prints the wall time of every stage and the process CPU time.
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <atomic>
+#include <condition_variable>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -23,7 +27,10 @@
 #include <fstream>
 #include <functional>
 #include <future>
+#include <limits>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -34,6 +41,7 @@
 #include "proprio/core/atomic_output.hpp"
 #include "proprio/core/error.hpp"
 #include "proprio/core/yaml_util.hpp"
+#include "proprio/datasets/csv.hpp"
 #include "proprio/datasets/io.hpp"
 #include "proprio/datasets/outputs.hpp"
 #if PROPRIO_HAVE_EVAL
@@ -63,45 +71,244 @@ double cpuSeconds(int who = RUSAGE_SELF) {
          1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
-/// Runs jobs on a pool of one thread per core (the calling thread included), each thread taking
-/// the next job of the list when it is free (list them longest first), waits for all of them and
-/// rethrows the exception of the first failed job in `report_order` (job indices), so that the
-/// error does not depend on timing. Each job's wall and CPU time (of its thread) go to wall[i],
-/// cpu[i].
-void runJobs(const std::vector<std::function<void()>>& jobs, const std::vector<std::size_t>& report_order,
-             std::vector<double>& wall, std::vector<double>& cpu) {
-  using Clock = std::chrono::steady_clock;
-  wall.assign(jobs.size(), 0.0);
-  cpu.assign(jobs.size(), 0.0);
-  std::vector<std::exception_ptr> errors(jobs.size());
-  std::atomic<std::size_t> next{0};
-  const auto worker = [&] {
-    for (std::size_t j = next++; j < jobs.size(); j = next++) {
-      const auto t0 = Clock::now();
-      const double c0 = cpuSeconds(RUSAGE_THREAD);
-      try {
-        jobs[j]();
-      } catch (...) {
-        errors[j] = std::current_exception();
-      }
-      wall[j] = std::chrono::duration<double>(Clock::now() - t0).count();
-      cpu[j] = cpuSeconds(RUSAGE_THREAD) - c0;
-    }
-  };
-  const std::size_t threads = std::min<std::size_t>(jobs.size(), std::max(1u, std::thread::hardware_concurrency()));
-  std::vector<std::future<void>> pending;
-  for (std::size_t i = 1; i < threads; ++i) {
+/// An estimator's output files, formatted while it runs: the OutputChannel of estimators.hpp.
+/// The estimator fills storage() and publishes how many rows are final. Each file is cut into
+/// pieces of kPieceRows rows that any thread may format (into its own buffer) and that are
+/// written to the file in order. A writer thread at the lowest priority formats the pieces
+/// published so far, trajectory.csv first, on the time the estimator and the parsing of the
+/// sensor streams leave idle; after the estimator, finish() formats the rest on the calling
+/// thread beside the writer thread and closes the files. A file's bytes are those of writing all
+/// rows at once; the error reported for a file is the one of its first failing piece, and
+/// finish() reports the files' errors in file order, so that they do not depend on timing.
+class StreamedOutputs final : public proprio::cli::OutputChannel {
+ public:
+  StreamedOutputs(fs::path dir, std::shared_ptr<const proprio::data::StreamProgress> joints)
+      : dir_(std::move(dir)), joints_(std::move(joints)) {
     try {
-      pending.push_back(std::async(std::launch::async, worker));
+      writer_ = std::thread([this] { writerLoop(); });
     } catch (const std::system_error&) {
-      break;  // no thread to spare: the calling thread does the rest
+      // no thread to spare: finish() formats everything
     }
   }
-  worker();
-  for (auto& p : pending) p.wait();
-  for (const std::size_t j : report_order)
-    if (errors.at(j)) std::rethrow_exception(errors[j]);
-}
+  ~StreamedOutputs() override {
+    {
+      std::lock_guard<std::mutex> lk(m_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    if (writer_.joinable()) writer_.join();
+  }
+  StreamedOutputs(const StreamedOutputs&) = delete;
+  StreamedOutputs& operator=(const StreamedOutputs&) = delete;
+
+  proprio::cli::EstimatorOutput& storage() override { return rows_; }
+
+  /// The first publication with rows opens the files (their headers come from the blocks).
+  void publish(std::size_t rows, bool last) override {
+    {
+      std::lock_guard<std::mutex> lk(m_);
+      if (lanes_.empty() && rows > 0) openLanes();
+      published_ = rows;
+      last_ = last_ || last;
+    }
+    cv_.notify_all();
+  }
+
+  /// Rows an estimator returned instead of using the channel (the smoothers): all its rows.
+  void take(proprio::cli::EstimatorOutput&& rows) {
+    if (rows.trajectory.size() == 0) return;
+    const std::size_t n = rows.trajectory.size();
+    rows_.trajectory = std::move(rows.trajectory);
+    rows_.contacts = std::move(rows.contacts);
+    rows_.legodom = std::move(rows.legodom);
+    publish(n, true);
+  }
+
+  /// Rows published in all (after the last publication).
+  std::size_t rows() const {
+    std::lock_guard<std::mutex> lk(m_);
+    return published_;
+  }
+
+  /// Formats the rest (this thread and the writer thread), closes every file and rethrows the
+  /// first error in file order. Each file's formatting and writing CPU time (all threads) goes
+  /// to `timings` (wall time -1: the file has none of its own).
+  void finish(std::vector<std::tuple<std::string, double, double>>& timings) {
+    publish(rows(), true);
+    while (step()) {
+    }
+    if (writer_.joinable()) writer_.join();
+    while (step()) {  // nothing is left unless the writer thread could not start
+    }
+    for (auto& lane : lanes_) {
+      if (!lane->error && lane->written == lane->pieces) {
+        try {
+          lane->commit();
+        } catch (...) {
+          lane->error = std::current_exception();
+        }
+      }
+      timings.emplace_back(lane->file, -1.0, lane->cpu_s);  // formatted on both threads: no wall time of its own
+    }
+    for (const auto& lane : lanes_)
+      if (lane->error) std::rethrow_exception(lane->error);
+  }
+
+ private:
+  using Output = proprio::cli::EstimatorOutput;
+  using Piece = std::unique_ptr<proprio::data::CsvWriter>;
+  static constexpr std::size_t kPieceRows = 4096;
+
+  struct Lane {
+    std::string file;
+    int header_lines = 0;
+    std::function<Piece()> new_piece;
+    std::function<void(proprio::data::CsvWriter&, std::size_t, std::size_t)> format;  ///< rows [b, e) of rows_
+    std::function<void(const proprio::data::CsvWriter&)> write;
+    std::function<void()> commit;
+    // Under `m`:
+    std::mutex m;
+    std::size_t claimed = 0;             ///< pieces handed out for formatting
+    std::map<std::size_t, Piece> ready;  ///< formatted pieces waiting for their turn
+    std::size_t written = 0;             ///< pieces written to the file
+    std::size_t pieces = 0;              ///< pieces in all (known once the last rows are published)
+    bool writing = false;                ///< a thread is writing pieces
+    std::vector<Piece> spare;            ///< written pieces, for reuse
+    std::exception_ptr error;            ///< of the first failing piece
+    std::size_t error_piece = std::numeric_limits<std::size_t>::max();
+    double cpu_s = 0.0;
+  };
+
+  template <class Rows>
+  void addLane(const std::string& file, const Rows& rows, int header_lines, bool tum = false) {
+    auto lane = std::make_unique<Lane>();
+    lane->file = file;
+    lane->header_lines = header_lines;
+    try {
+      auto stream = std::make_shared<proprio::data::OutputFileStream<Rows>>(dir_ / file, rows, tum);
+      lane->new_piece = [stream] { return stream->pieceWriter(); };
+      lane->format = [stream, &rows](proprio::data::CsvWriter& w, std::size_t b, std::size_t e) { stream->format(w, rows, b, e); };
+      lane->write = [stream](const proprio::data::CsvWriter& w) { stream->write(w); };
+      lane->commit = [stream] { stream->commit(); };
+    } catch (...) {
+      lane->error = std::current_exception();
+      lane->error_piece = 0;
+    }
+    lanes_.push_back(std::move(lane));
+  }
+
+  void openLanes() {
+    addLane(std::string("trajectory.csv"), rows_.trajectory, 1);
+    addLane(std::string("trajectory.tum"), rows_.trajectory, 0, /*tum=*/true);
+    if (rows_.legodom) addLane(std::string("legodom.csv"), *rows_.legodom, 1);
+    if (rows_.contacts) addLane(std::string("contacts.csv"), *rows_.contacts, 1);
+  }
+
+  static void fail(Lane& lane, std::size_t piece, std::exception_ptr e) {
+    if (piece < lane.error_piece) {
+      lane.error = std::move(e);
+      lane.error_piece = piece;
+    }
+  }
+
+  /// Formats one published piece (of the first file that has one) and writes the pieces whose
+  /// turn has come. False when there is no piece to format.
+  bool step() {
+    std::size_t published = 0;
+    bool last = false;
+    std::size_t n = 0;
+    {
+      std::lock_guard<std::mutex> lk(m_);
+      published = published_;
+      last = last_;
+      n = lanes_.size();
+    }
+    const std::size_t complete = published / kPieceRows;  // pieces whose rows are all published
+    const std::size_t available = last ? (published + kPieceRows - 1) / kPieceRows : complete;
+    for (std::size_t i = 0; i < n; ++i) {
+      Lane& lane = *lanes_[i];
+      std::unique_lock<std::mutex> lk(lane.m);
+      if (last) lane.pieces = available;
+      if (lane.error || lane.claimed >= available) continue;
+      const std::size_t j = lane.claimed++;
+      Piece piece;
+      if (!lane.spare.empty()) {
+        piece = std::move(lane.spare.back());
+        lane.spare.pop_back();
+      }
+      lk.unlock();
+      const double c0 = cpuSeconds(RUSAGE_THREAD);
+      std::exception_ptr error;
+      try {
+        if (!piece) piece = lane.new_piece();
+        const std::size_t b = j * kPieceRows;
+        piece->restartAt(lane.header_lines + static_cast<int>(b) + 1);
+        lane.format(*piece, b, std::min(published, b + kPieceRows));
+      } catch (...) {
+        error = std::current_exception();
+      }
+      lk.lock();
+      if (error) {
+        fail(lane, j, error);
+      } else {
+        lane.ready.emplace(j, std::move(piece));
+      }
+      // Write the pieces whose turn has come, unless another thread is at it (it will see them).
+      while (!lane.writing && !lane.error) {
+        auto it = lane.ready.find(lane.written);
+        if (it == lane.ready.end()) break;
+        Piece w = std::move(it->second);
+        lane.ready.erase(it);
+        lane.writing = true;
+        lk.unlock();
+        std::exception_ptr write_error;
+        try {
+          lane.write(*w);
+        } catch (...) {
+          write_error = std::current_exception();
+        }
+        lk.lock();
+        lane.writing = false;
+        if (write_error) {
+          fail(lane, lane.written, write_error);
+        } else {
+          ++lane.written;
+          lane.spare.push_back(std::move(w));
+        }
+      }
+      lane.cpu_s += cpuSeconds(RUSAGE_THREAD) - c0;
+      return true;
+    }
+    return false;
+  }
+
+  void writerLoop() {
+    // Formatting must not slow the estimator or the parsing of joints.csv, which the estimator
+    // waits for: the writer thread runs at the lowest priority (Linux: per thread), so that it
+    // takes only the time they leave idle, and waits for joints.csv where it cannot lower it.
+    if (::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 19) != 0 && joints_)
+      joints_->waitFor(std::numeric_limits<std::size_t>::max());
+    for (;;) {
+      while (step()) {
+      }
+      std::unique_lock<std::mutex> lk(m_);
+      if (stop_ || last_) return;  // finish() does what is left
+      const std::size_t seen = published_;
+      cv_.wait(lk, [&] { return stop_ || last_ || published_ / kPieceRows > seen / kPieceRows; });
+    }
+  }
+
+  fs::path dir_;
+  std::shared_ptr<const proprio::data::StreamProgress> joints_;
+  Output rows_;
+  mutable std::mutex m_;
+  std::condition_variable cv_;
+  std::vector<std::unique_ptr<Lane>> lanes_;  ///< opened with the first rows, under m_
+  std::size_t published_ = 0;
+  bool last_ = false;
+  bool stop_ = false;
+  std::thread writer_;
+};
 
 class ProgressBar {
  public:
@@ -253,18 +460,33 @@ void runCommand(const RunArgs& args) {
   const double log_s =
       dataset.imu.size() > 1 ? dataset.imu.t.back() - dataset.imu.t.front() : 0.0;
 
+  // The estimators' folders are staged inside OUT while they run: a failed run removes OUT again
+  // when it created it (and nothing else is in it).
+  struct RemoveIfCreated {
+    fs::path dir;
+    bool existed;
+    bool keep = false;
+    ~RemoveIfCreated() {
+      std::error_code ec;
+      if (!existed && !keep) fs::remove(dir, ec);  // only an empty folder
+    }
+  } out_guard{out, fs::exists(out)};
   std::vector<Result> results;
   for (const auto& e : estimators) {
     Result r;
     r.estimator = e;
     const YAML::Node section = config.IsDefined() && config.IsMap() ? config[e.name] : YAML::Node();
     ProgressBar bar(e.name);
+    // The folder is staged first: its files are written while the estimator runs. It is
+    // committed only when every estimator has succeeded; an error anywhere discards it.
+    r.staged = std::make_unique<proprio::StagedDirectory>(out / e.name);
     const auto t0 = Clock::now();
     const double c0 = cpuSeconds(RUSAGE_THREAD);
+    StreamedOutputs files(r.staged->path(), dataset.joints_progress);
     try {
       // The estimators use the sensor streams only (estimators.hpp); ground truth and contacts
       // may still be being read.
-      r.output = e.run(dataset, section, args.config, r.used_config, [&bar](double f) { bar(f); });
+      r.output = e.run(dataset, section, args.config, r.used_config, [&bar](double f) { bar(f); }, &files);
     } catch (...) {
       finishReading();  // an error of the dataset or run.json comes first
       throw;
@@ -272,51 +494,53 @@ void runCommand(const RunArgs& args) {
     r.wall_s = seconds(t0);
     r.cpu_s = cpuSeconds(RUSAGE_THREAD) - c0;
     bar.done();
-    finishReading();
-    r.output.trajectory.estimator = e.name;
-    if (r.output.trajectory.size() == 0)
-      throw InputError(ErrorKind::kEmptyFile, args.dataset, 0, 0, "estimator '" + e.name + "' produced no samples");
-    // Stage the estimator's folder; committed only when every estimator has succeeded. The
-    // metrics and the files are independent: computed and written concurrently (the trajectory
-    // is ~60 % of the bytes). An error in any of them propagates and the staged folder is
-    // discarded.
     const auto t_write = Clock::now();
-    r.staged = std::make_unique<proprio::StagedDirectory>(out / e.name);
-    const fs::path& dir = r.staged->path();
-    // Longest first (about 0.26, 0.15, 0.11, 0.11, 0.06 s of CPU for a 300 s log), so that the
-    // two cores finish together.
-    std::vector<std::function<void()>> jobs;
-    std::vector<std::string> names;
-    names.emplace_back("trajectory.csv");
-    jobs.emplace_back([&] { proprio::data::writeTrajectoryCsv(r.output.trajectory, dir / "trajectory.csv"); });
-    names.emplace_back("metrics.json");
-    jobs.emplace_back([&] {
-      const auto t_metrics = Clock::now();
+    files.take(std::move(r.output));  // rows returned rather than published (the smoothers)
+    finishReading();
+    proprio::cli::EstimatorOutput& rows = files.storage();
+    rows.trajectory.estimator = e.name;
+    if (files.rows() == 0)
+      throw InputError(ErrorKind::kEmptyFile, args.dataset, 0, 0, "estimator '" + e.name + "' produced no samples");
+    // The metrics while the writer thread formats the files, then the rest of the files on both
+    // threads; when the estimator wrote fewer rows than it had room for, the rows are trimmed
+    // first, after the files. Errors as a sequential run meets them: the metrics' first, then
+    // the files' in order.
+    std::exception_ptr metrics_error, files_error;
+    const auto metrics = [&] {
+      try {
+        const auto t_metrics = Clock::now();
+        const double cm = cpuSeconds(RUSAGE_THREAD);
 #if PROPRIO_HAVE_EVAL
-      if (dataset.groundtruth)
-        r.metrics = proprio::eval::evaluateRun(dataset, r.output.trajectory,
-                                               r.output.contacts ? &*r.output.contacts : nullptr);
+        if (dataset.groundtruth)
+          r.metrics = proprio::eval::evaluateRun(dataset, rows.trajectory, rows.contacts ? &*rows.contacts : nullptr);
 #endif
-      r.metrics_s = seconds(t_metrics);
-      if (!r.metrics.is_null()) proprio::writeFileAtomic(dir / "metrics.json", r.metrics.dump(2) + "\n");
-    });
-    names.emplace_back("trajectory.tum");
-    jobs.emplace_back([&] { proprio::data::writeTrajectoryTum(r.output.trajectory, dir / "trajectory.tum"); });
-    if (r.output.legodom) {
-      names.emplace_back("legodom.csv");
-      jobs.emplace_back([&] { proprio::data::writeLegOdometryCsv(*r.output.legodom, dir / "legodom.csv"); });
+        if (!r.metrics.is_null()) proprio::writeFileAtomic(r.staged->path() / "metrics.json", r.metrics.dump(2) + "\n");
+        r.metrics_s = seconds(t_metrics);
+        r.job_s.emplace_back("metrics.json", r.metrics_s, cpuSeconds(RUSAGE_THREAD) - cm);
+      } catch (...) {
+        metrics_error = std::current_exception();
+      }
+    };
+    const auto finishFiles = [&] {
+      try {
+        files.finish(r.job_s);
+      } catch (...) {
+        files_error = std::current_exception();
+      }
+    };
+    if (rows.trajectory.size() == files.rows()) {
+      metrics();
+      finishFiles();
+    } else {
+      finishFiles();
+      proprio::cli::truncateRows(rows, files.rows());
+      metrics();
     }
-    if (r.output.contacts) {
-      names.emplace_back("contacts.csv");
-      jobs.emplace_back([&] { proprio::data::writeContactsCsv(*r.output.contacts, dir / "contacts.csv"); });
-    }
-    // Errors are reported as a sequential run would meet them: the metrics' first, then the
-    // files' in the order above.
-    std::vector<std::size_t> report_order{1, 0};
-    for (std::size_t j = 2; j < jobs.size(); ++j) report_order.push_back(j);
-    std::vector<double> job_wall, job_cpu;
-    runJobs(jobs, report_order, job_wall, job_cpu);
-    for (std::size_t j = 0; j < jobs.size(); ++j) r.job_s.emplace_back(names[j], job_wall[j], job_cpu[j]);
+    if (metrics_error) std::rethrow_exception(metrics_error);
+    if (files_error) std::rethrow_exception(files_error);
+    r.output.trajectory = std::move(rows.trajectory);
+    r.output.contacts = std::move(rows.contacts);
+    r.output.legodom = std::move(rows.legodom);
     r.write_s = seconds(t_write);
     results.push_back(std::move(r));
   }
@@ -336,6 +560,7 @@ void runCommand(const RunArgs& args) {
     run["estimators"][r.estimator.name] = entry;
     run["config"][r.estimator.name] = r.used_config;
   }
+  out_guard.keep = true;
   const auto t_commit = Clock::now();
   for (auto& r : results) r.staged->commit();
   proprio::writeFileAtomic(out / "run.json", run.dump(2) + "\n");
@@ -381,9 +606,14 @@ void runCommand(const RunArgs& args) {
     std::printf("    wait for ground truth and contacts  %7.3f          (read beside the first estimator)\n", wait_eval_s);
     for (const auto& r : results) {
       std::printf("    %-9s estimator                 %7.3f %7.3f\n", r.estimator.name.c_str(), r.wall_s, r.cpu_s);
-      std::printf("    %-9s metrics and files         %7.3f          (concurrent; metrics %.3f)\n", r.estimator.name.c_str(),
-                  r.write_s, r.metrics_s);
-      for (const auto& [file, w, c] : r.job_s) std::printf("      %-33s %7.3f %7.3f\n", file.c_str(), w, c);
+      std::printf("    %-9s metrics and rest of files %7.3f          (files written while it runs; metrics %.3f)\n",
+                  r.estimator.name.c_str(), r.write_s, r.metrics_s);
+      for (const auto& [file, w, c] : r.job_s) {
+        if (w >= 0.0)
+          std::printf("      %-33s %7.3f %7.3f\n", file.c_str(), w, c);
+        else
+          std::printf("      %-33s %7s %7.3f\n", file.c_str(), "-", c);
+      }
     }
     std::printf("    commit and run.json                 %7.3f\n", commit_s);
     std::printf("    total                               %7.3f %7.3f\n", seconds(t_start), cpuSeconds());

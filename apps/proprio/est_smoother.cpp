@@ -249,7 +249,7 @@ PROPRIO_ESTIMATOR({"smoother",
                    20,
                    [] { return toYaml(SmootherOptions{}); },
                    [](const data::Dataset& ds, const YAML::Node& section, const std::string& file, nlohmann::json& used,
-                      const std::function<void(double)>& progress) {
+                      const std::function<void(double)>& progress, OutputChannel* /*returns every row*/) {
                      return runSmoother(Mode::kFixedLag, ds, section, file, used, progress);
                    }});
 
@@ -262,7 +262,7 @@ PROPRIO_ESTIMATOR({"batch",
                      return toYaml(o);
                    },
                    [](const data::Dataset& ds, const YAML::Node& section, const std::string& file, nlohmann::json& used,
-                      const std::function<void(double)>& progress) {
+                      const std::function<void(double)>& progress, OutputChannel* /*returns every row*/) {
                      return runSmoother(Mode::kBatch, ds, section, file, used, progress);
                    }});
 

@@ -31,6 +31,23 @@ struct EstimatorOutput {
   nlohmann::json stats = nlohmann::json::object();
 };
 
+/// Where an estimator may put its rows while it runs, so that `proprio run` writes them out
+/// meanwhile (apps/proprio/cmd_run.cpp, StreamedOutputs). Protocol: size every block of
+/// storage() once, for the most samples to come (resize; never resize again: other threads read
+/// the published rows), write the rows in order, publish(rows) from time to time with the number
+/// of rows final so far, and publish(rows, true) once at the end with the number written (the
+/// blocks are trimmed to it afterwards). An estimator that uses the channel returns no rows.
+class OutputChannel {
+ public:
+  virtual ~OutputChannel() = default;
+  virtual EstimatorOutput& storage() = 0;
+  virtual void publish(std::size_t rows, bool last = false) = 0;
+};
+
+/// Keeps the first n rows of every block of an output (those of the trajectory, contacts and
+/// leg odometry that are not empty).
+void truncateRows(EstimatorOutput& out, std::size_t n);
+
 struct Estimator {
   std::string name;  ///< sub-folder of OUT and the --estimator value
   std::string description;
@@ -41,9 +58,11 @@ struct Estimator {
   /// groundtruth and contacts meanwhile, so they may still be empty here and must not be used.
   /// `section` is this estimator's YAML section (may be undefined);
   /// `file` names the config file for errors. `used_config` receives the full options used.
-  /// `progress(fraction)` may be called often.
+  /// `progress(fraction)` may be called often. `channel`, when not null, may take the rows as
+  /// they are computed (OutputChannel); an estimator may also ignore it and return every row.
   std::function<EstimatorOutput(const data::Dataset& dataset, const YAML::Node& section, const std::string& file,
-                                nlohmann::json& used_config, const std::function<void(double)>& progress)>
+                                nlohmann::json& used_config, const std::function<void(double)>& progress,
+                                OutputChannel* channel)>
       run;
 };
 

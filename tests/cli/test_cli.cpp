@@ -10,6 +10,8 @@
 #include <sstream>
 #include <string>
 
+#include "proprio/datasets/outputs.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -46,6 +48,22 @@ class CliTest : public ::testing::Test {
     const fs::path out = dir_ / name;
     const Result r = runCli("simulate --terrain rigid --duration 4 --seed 3 --out " + out.string());
     EXPECT_EQ(r.code, 0) << r.output;
+    return out;
+  }
+
+  /// The text with fields [first, last) of every line left out (0-based).
+  static std::string withoutFields(const std::string& text, char sep, std::size_t first, std::size_t last) {
+    std::string out;
+    std::stringstream lines(text);
+    std::string line;
+    while (std::getline(lines, line)) {
+      std::size_t field = 0;
+      for (char c : line) {
+        if (c == sep) ++field;
+        if (field < first || field >= last) out += c;
+      }
+      out += '\n';
+    }
     return out;
   }
 
@@ -225,6 +243,39 @@ TEST_F(CliTest, RunOutputDoesNotDependOnThreadTiming) {
     const std::string ta = slurp(a / "filter" / f);
     EXPECT_GT(ta.size(), 100u);
     EXPECT_EQ(ta, slurp(b / "filter" / f));
+  }
+}
+
+TEST_F(CliTest, RunFilesWrittenInPiecesEqualTheOneShotWriters) {
+  // `proprio run` writes a file in pieces of 4096 rows while the estimator runs (the filter) or
+  // after it (the smoother): 12 s of log are 3 pieces. Read back and written again at once, each
+  // file gives the same bytes (the writers' documented round trip), with one row per sample;
+  // except the quaternions, which the reader normalises (their last digit may move).
+  const fs::path ds = dir_ / "ds12";
+  Result r = runCli("simulate --terrain rigid --duration 12 --seed 4 --out " + ds.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const fs::path out = dir_ / "out";
+  r = runCli("run --dataset " + ds.string() + " --estimator filter,smoother --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  namespace pd = proprio::data;
+  const fs::path again = dir_ / "again";
+  for (const char* est : {"filter", "smoother"}) {
+    SCOPED_TRACE(est);
+    const fs::path d = out / est;
+    const pd::Trajectory tr = pd::readTrajectoryCsv(d / "trajectory.csv");
+    EXPECT_EQ(tr.size(), 12001u);
+    pd::writeTrajectoryCsv(tr, again / "trajectory.csv");
+    EXPECT_EQ(withoutFields(slurp(again / "trajectory.csv"), ',', 4, 8), withoutFields(slurp(d / "trajectory.csv"), ',', 4, 8));
+    pd::writeTrajectoryTum(tr, again / "trajectory.tum");
+    EXPECT_EQ(withoutFields(slurp(again / "trajectory.tum"), ' ', 4, 8), withoutFields(slurp(d / "trajectory.tum"), ' ', 4, 8));
+    const pd::ContactEstimates c = pd::readContactsCsv(d / "contacts.csv");
+    EXPECT_EQ(c.size(), tr.size());
+    pd::writeContactsCsv(c, again / "contacts.csv");
+    EXPECT_EQ(slurp(again / "contacts.csv"), slurp(d / "contacts.csv"));
+    const pd::LegOdometryLog lo = pd::readLegOdometryCsv(d / "legodom.csv");
+    EXPECT_EQ(lo.size(), tr.size());
+    pd::writeLegOdometryCsv(lo, again / "legodom.csv");
+    EXPECT_EQ(slurp(again / "legodom.csv"), slurp(d / "legodom.csv"));
   }
 }
 
