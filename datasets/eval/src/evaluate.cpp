@@ -350,10 +350,57 @@ void putContactCounts(json& j, const ContactCounts& c) {
 // ------------------------------------------------------------------------------------------------
 // One metric set
 // ------------------------------------------------------------------------------------------------
+bool sameRanges(const std::vector<IndexRange>& x, const std::vector<IndexRange>& y) {
+  return std::equal(x.begin(), x.end(), y.begin(), y.end(),
+                    [](const IndexRange& p, const IndexRange& q) { return p.begin == q.begin && p.end == q.end; });
+}
+
+/// The metrics of one set that depend on the associated samples only (all but the contacts'),
+/// of sets whose samples have already been evaluated: segments and terrains often cover the same
+/// samples as the whole log.
+struct TrajectoryMetricsCache {
+  std::vector<std::pair<std::vector<IndexRange>, json>> entries;
+  const json* find(const std::vector<IndexRange>& ranges) const {
+    for (const auto& [r, j] : entries)
+      if (sameRanges(r, ranges)) return &j;
+    return nullptr;
+  }
+};
+
+json trajectoryMetrics(const Prepared& P, const std::vector<IndexRange>& ranges, const EvalOptions& o,
+                       std::vector<std::string>* notes);
+
 json metricsFor(const Prepared& P, const SpanSet& set, const EvalOptions& o, const std::vector<FootContactData>* contacts,
-                std::vector<std::string>* notes) {
-  const auto& a = P.a;
+                std::vector<std::string>* notes, TrajectoryMetricsCache& cache) {
   const auto ranges = P.ranges(set);
+  // Notes are written only while computing: a call that wants them computes.
+  const json* cached = notes ? nullptr : cache.find(ranges);
+  json j = cached ? *cached : trajectoryMetrics(P, ranges, o, notes);
+  if (!cached) cache.entries.emplace_back(ranges, j);
+
+  if (contacts && !contacts->empty()) {
+    ContactCounts all;
+    json per_foot = json::object();
+    for (const auto& f : *contacts) {
+      const ContactCounts c = contactCounts(f, set, o.contact_window_s);
+      json jf;
+      putContactCounts(jf, c);
+      per_foot[f.foot] = jf;
+      all.add(c);
+    }
+    putContactCounts(j, all);
+    j["contact_per_foot"] = per_foot;
+  } else {
+    for (const char* k : {"contact_precision", "contact_recall", "touchdown_latency_ms", "liftoff_latency_ms",
+                          "toggles_per_stance", "chatter_per_stance"})
+      j[k] = nullptr;
+  }
+  return j;
+}
+
+json trajectoryMetrics(const Prepared& P, const std::vector<IndexRange>& ranges, const EvalOptions& o,
+                       std::vector<std::string>* notes) {
+  const auto& a = P.a;
   std::size_t n = 0;
   double duration = 0.0;
   for (const auto& r : ranges) {
@@ -434,24 +481,6 @@ json metricsFor(const Prepared& P, const SpanSet& set, const EvalOptions& o, con
   };
   nees(P.nees_p, P.have_var_p, "nees_p");
   nees(P.nees_v, P.have_var_v, "nees_v");
-
-  if (contacts && !contacts->empty()) {
-    ContactCounts all;
-    json per_foot = json::object();
-    for (const auto& f : *contacts) {
-      const ContactCounts c = contactCounts(f, set, o.contact_window_s);
-      json jf;
-      putContactCounts(jf, c);
-      per_foot[f.foot] = jf;
-      all.add(c);
-    }
-    putContactCounts(j, all);
-    j["contact_per_foot"] = per_foot;
-  } else {
-    for (const char* k : {"contact_precision", "contact_recall", "touchdown_latency_ms", "liftoff_latency_ms",
-                          "toggles_per_stance", "chatter_per_stance"})
-      j[k] = nullptr;
-  }
   return j;
 }
 
@@ -578,7 +607,8 @@ json evaluateRun(const data::Dataset& dataset, const data::Trajectory& trajector
 
   json out;
   out["estimator"] = trajectory.estimator;
-  out["overall"] = metricsFor(P, {TimeSpan{}}, options, &feet, &notes);
+  TrajectoryMetricsCache cache;
+  out["overall"] = metricsFor(P, {TimeSpan{}}, options, &feet, &notes, cache);
   out["overall"]["t_begin"] = a.t.front();
   out["overall"]["t_end"] = a.t.back();
 
@@ -593,14 +623,14 @@ json evaluateRun(const data::Dataset& dataset, const data::Trajectory& trajector
     js["label"] = s.label;
     js["t_begin"] = num(s.t_begin);
     js["t_end"] = std::isfinite(s.t_end) ? json(s.t_end) : json(a.t.back());
-    js.update(metricsFor(P, {TimeSpan{s.t_begin, s.t_end}}, options, &feet, nullptr));
+    js.update(metricsFor(P, {TimeSpan{s.t_begin, s.t_end}}, options, &feet, nullptr, cache));
     segs.push_back(js);
     if (!by_label.count(s.label)) label_order.push_back(s.label);
     by_label[s.label].push_back({s.t_begin, s.t_end});
   }
   out["segments"] = segs;
   json terrains = json::object();
-  for (const auto& label : label_order) terrains[label] = metricsFor(P, by_label[label], options, &feet, nullptr);
+  for (const auto& label : label_order) terrains[label] = metricsFor(P, by_label[label], options, &feet, nullptr, cache);
   out["terrains"] = terrains;
 
   out["alignment"] = {
