@@ -1,7 +1,9 @@
-// ProprioFilter::update allocates nothing on the heap: the shared allocation counter
-// (tests/common, which also sees Eigen's mallocs) around 2000 updates on a standing robot with all
-// four legs loaded.
+// ProprioFilter::update, and reading its outputs after it, allocate nothing on the heap: the shared
+// allocation counter (tests/common, which also sees Eigen's mallocs) around 2000 updates on a
+// standing robot with all four legs loaded.
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "alloc_counter.hpp"
 #include "kinematic_motion.hpp"
@@ -42,13 +44,19 @@ TEST(ProprioFilterAlloc, UpdateDoesNotAllocate) {
     in.t = 1e-3 * k;
     ASSERT_TRUE(f.update(in));
   }
+  double sink = 0.0;
   test::startCountingAllocations();
   for (int k = 10; k < 2010; ++k) {
     in.t = 1e-3 * k;
     qd[k % 12] = 0.01 * (k % 7);  // changing joint rates
     ASSERT_TRUE(f.update(in));
+    // Every output a controller reads after an update.
+    sink += f.position().sum() + f.velocity().sum() + f.rotation().sum() + f.gyroBiasImu().sum() +
+            f.varPosition().sum() + f.varVelocity().sum() + f.varAttitude().sum() + f.varGyroBias().sum() +
+            f.legOdometry().velocity().sum() + f.contacts().leg(0).force_norm;
   }
   EXPECT_EQ(test::stopCountingAllocations(), 0);
+  EXPECT_TRUE(std::isfinite(sink));
   EXPECT_EQ(f.legOdometry().numStance(), 4);
   EXPECT_EQ(f.stats().samples, 2010);
 }
