@@ -6,14 +6,15 @@
 // Every estimator runs and every folder is staged before anything is committed; a bad input leaves
 // OUT as it was. Other estimators' folders in OUT are never touched; run.json keeps their entries.
 //
-// Pipeline (what runs at the same time): the sensor streams (imu.csv, joints.csv) are parsed on
-// every core; the estimators start as soon as they are in memory while groundtruth.csv and
-// contacts.csv are parsed on a background thread; an estimator that passes its rows in chunks
-// (the filter) has its output files formatted and written on a writer thread while it runs, once
-// the sensor streams are in memory (StreamedOutputs); after it, the metrics are computed while the
-// writer thread goes on, and the files left are finished on both threads. Every file's bytes depend only on
-// the data, never on thread timing, and the error reported for a bad input is the one a sequential
-// run reports (the dataset's, in file order, then run.json's, then the estimator's).
+// Pipeline (what runs at the same time): imu.csv is parsed on every core; the estimator starts
+// as soon as it is in memory, while a background thread parses joints.csv just ahead of it, then
+// groundtruth.csv and contacts.csv. An estimator that publishes its rows through the output
+// channel (the filter) has its files formatted, in pieces of rows, by a writer thread at the
+// lowest priority on the time left idle (StreamedOutputs); after the estimator, the metrics are
+// computed beside the writer thread and the pieces left are formatted on both. Every file's bytes
+// depend only on the data, never on thread timing, and the error reported for a bad input is the
+// one a sequential run reports (the dataset's, in file order, then run.json's, then the
+// estimator's, then the metrics', then the files' in order).
 // `--timings` prints the wall time of every stage and the process CPU time.
 #include <sys/resource.h>
 #include <unistd.h>
