@@ -77,10 +77,12 @@ double cpuSeconds(int who = RUSAGE_SELF) {
 /// pieces of kPieceRows rows that any thread may format (into its own buffer) and that are
 /// written to the file in order. A writer thread at the lowest priority formats the pieces
 /// published so far, trajectory.csv first, on the time the estimator and the parsing of the
-/// sensor streams leave idle; after the estimator, finish() formats the rest on the calling
-/// thread beside the writer thread and closes the files. A file's bytes are those of writing all
-/// rows at once; the error reported for a file is the one of its first failing piece, and
-/// finish() reports the files' errors in file order, so that they do not depend on timing.
+/// sensor streams leave idle; after the estimator, finish() stops it after its current piece (at
+/// the lowest priority it could be starved by other work) and formats the rest on the calling
+/// thread and a helper thread at normal priority, then closes the files. A file's bytes are those
+/// of writing all rows at once; the error reported for a file is the one of its first failing
+/// piece (for formatting errors, which depend on the data only), and finish() reports the files'
+/// errors in file order.
 class StreamedOutputs final : public proprio::cli::OutputChannel {
  public:
   StreamedOutputs(fs::path dir, std::shared_ptr<const proprio::data::StreamProgress> joints)
@@ -91,14 +93,7 @@ class StreamedOutputs final : public proprio::cli::OutputChannel {
       // no thread to spare: finish() formats everything
     }
   }
-  ~StreamedOutputs() override {
-    {
-      std::lock_guard<std::mutex> lk(m_);
-      stop_ = true;
-    }
-    cv_.notify_all();
-    if (writer_.joinable()) writer_.join();
-  }
+  ~StreamedOutputs() override { stopWriter(); }
   StreamedOutputs(const StreamedOutputs&) = delete;
   StreamedOutputs& operator=(const StreamedOutputs&) = delete;
 
@@ -118,6 +113,11 @@ class StreamedOutputs final : public proprio::cli::OutputChannel {
   /// Rows an estimator returned instead of using the channel (the smoothers): all its rows.
   void take(proprio::cli::EstimatorOutput&& rows) {
     if (rows.trajectory.size() == 0) return;
+    {
+      std::lock_guard<std::mutex> lk(m_);
+      if (!lanes_.empty() || published_ > 0)
+        throw std::logic_error("an estimator both published rows to the output channel and returned rows");
+    }
     const std::size_t n = rows.trajectory.size();
     rows_.trajectory = std::move(rows.trajectory);
     rows_.contacts = std::move(rows.contacts);
@@ -136,14 +136,20 @@ class StreamedOutputs final : public proprio::cli::OutputChannel {
   /// to `timings` (wall time -1: the file has none of its own).
   void finish(std::vector<std::tuple<std::string, double, double>>& timings) {
     publish(rows(), true);
-    while (step()) {
+    stopWriter();  // after its current piece
+    std::thread helper;
+    try {
+      helper = std::thread([this] { drain(); });
+    } catch (const std::system_error&) {
+      // no thread to spare: this thread formats the rest alone
     }
-    if (writer_.joinable()) writer_.join();
-    while (step()) {  // nothing is left unless the writer thread could not start
-    }
+    drain();
+    if (helper.joinable()) helper.join();
     for (auto& lane : lanes_) {
-      if (!lane->error && lane->written == lane->pieces) {
+      if (!lane->error) {
         try {
+          if (lane->written != lane->pieces)
+            throw std::logic_error(lane->file + ": " + std::to_string(lane->pieces - lane->written) + " pieces not written");
           lane->commit();
         } catch (...) {
           lane->error = std::current_exception();
@@ -153,6 +159,7 @@ class StreamedOutputs final : public proprio::cli::OutputChannel {
     }
     for (const auto& lane : lanes_)
       if (lane->error) std::rethrow_exception(lane->error);
+    if (writer_error_) std::rethrow_exception(writer_error_);
   }
 
  private:
@@ -185,6 +192,7 @@ class StreamedOutputs final : public proprio::cli::OutputChannel {
     auto lane = std::make_unique<Lane>();
     lane->file = file;
     lane->header_lines = header_lines;
+    lane->spare.reserve(8);
     try {
       auto stream = std::make_shared<proprio::data::OutputFileStream<Rows>>(dir_ / file, rows, tum);
       lane->new_piece = [stream] { return stream->pieceWriter(); };
@@ -213,8 +221,8 @@ class StreamedOutputs final : public proprio::cli::OutputChannel {
   }
 
   /// Formats one published piece (of the first file that has one) and writes the pieces whose
-  /// turn has come. False when there is no piece to format.
-  bool step() {
+  /// turn has come. False when there is no piece to format; `seen`: the rows published then.
+  bool step(std::size_t* seen = nullptr) {
     std::size_t published = 0;
     bool last = false;
     std::size_t n = 0;
@@ -224,6 +232,7 @@ class StreamedOutputs final : public proprio::cli::OutputChannel {
       last = last_;
       n = lanes_.size();
     }
+    if (seen) *seen = published;
     const std::size_t complete = published / kPieceRows;  // pieces whose rows are all published
     const std::size_t available = last ? (published + kPieceRows - 1) / kPieceRows : complete;
     for (std::size_t i = 0; i < n; ++i) {
@@ -249,11 +258,14 @@ class StreamedOutputs final : public proprio::cli::OutputChannel {
         error = std::current_exception();
       }
       lk.lock();
-      if (error) {
-        fail(lane, j, error);
-      } else {
-        lane.ready.emplace(j, std::move(piece));
+      if (!error) {
+        try {
+          lane.ready.emplace(j, std::move(piece));
+        } catch (...) {
+          error = std::current_exception();
+        }
       }
+      if (error) fail(lane, j, error);
       // Write the pieces whose turn has come, unless another thread is at it (it will see them).
       while (!lane.writing && !lane.error) {
         auto it = lane.ready.find(lane.written);
@@ -274,7 +286,7 @@ class StreamedOutputs final : public proprio::cli::OutputChannel {
           fail(lane, lane.written, write_error);
         } else {
           ++lane.written;
-          lane.spare.push_back(std::move(w));
+          if (lane.spare.size() < lane.spare.capacity()) lane.spare.push_back(std::move(w));  // never allocates
         }
       }
       lane.cpu_s += cpuSeconds(RUSAGE_THREAD) - c0;
@@ -289,13 +301,33 @@ class StreamedOutputs final : public proprio::cli::OutputChannel {
     // takes only the time they leave idle, and waits for joints.csv where it cannot lower it.
     if (::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 19) != 0 && joints_)
       joints_->waitFor(std::numeric_limits<std::size_t>::max());
-    for (;;) {
-      while (step()) {
+    try {
+      std::size_t seen = 0;
+      for (;;) {
+        while (!stop_.load(std::memory_order_relaxed) && step(&seen)) {
+        }
+        std::unique_lock<std::mutex> lk(m_);
+        if (stop_) return;  // finish() does what is left
+        cv_.wait(lk, [&] { return stop_ || published_ / kPieceRows > seen / kPieceRows; });
       }
-      std::unique_lock<std::mutex> lk(m_);
-      if (stop_ || last_) return;  // finish() does what is left
-      const std::size_t seen = published_;
-      cv_.wait(lk, [&] { return stop_ || last_ || published_ / kPieceRows > seen / kPieceRows; });
+    } catch (...) {
+      writer_error_ = std::current_exception();  // reported by finish()
+    }
+  }
+
+  /// Stops the writer thread after the piece it is on and waits for it.
+  void stopWriter() {
+    {
+      std::lock_guard<std::mutex> lk(m_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    if (writer_.joinable()) writer_.join();
+  }
+
+  /// Formats and writes pieces until none is left (after the last publication).
+  void drain() {
+    while (step()) {
     }
   }
 
@@ -304,11 +336,12 @@ class StreamedOutputs final : public proprio::cli::OutputChannel {
   Output rows_;
   mutable std::mutex m_;
   std::condition_variable cv_;
-  std::vector<std::unique_ptr<Lane>> lanes_;  ///< opened with the first rows, under m_
+  std::vector<std::unique_ptr<Lane>> lanes_;  ///< filled once, under m_, with the first rows; only read after
   std::size_t published_ = 0;
   bool last_ = false;
-  bool stop_ = false;
+  std::atomic<bool> stop_{false};  ///< written under m_ (for the cv), read without it between pieces
   std::thread writer_;
+  std::exception_ptr writer_error_;  ///< what escaped the writer thread (read after it is joined)
 };
 
 class ProgressBar {
@@ -461,17 +494,21 @@ void runCommand(const RunArgs& args) {
   const double log_s =
       dataset.imu.size() > 1 ? dataset.imu.t.back() - dataset.imu.t.front() : 0.0;
 
-  // The estimators' folders are staged inside OUT while they run: a failed run removes OUT again
-  // when it created it (and nothing else is in it).
+  // The estimators' folders are staged inside OUT while they run: a failed run removes again the
+  // folders it created for OUT (those left empty).
   struct RemoveIfCreated {
-    fs::path dir;
-    bool existed;
+    std::vector<fs::path> created;  ///< OUT and its missing parents, innermost first
     bool keep = false;
     ~RemoveIfCreated() {
       std::error_code ec;
-      if (!existed && !keep) fs::remove(dir, ec);  // only an empty folder
+      if (!keep)
+        for (const auto& d : created) fs::remove(d, ec);  // only an empty folder
     }
-  } out_guard{out, fs::exists(out)};
+  } out_guard;
+  for (fs::path d = fs::absolute(out).lexically_normal(); !d.empty() && !fs::exists(d); d = d.parent_path()) {
+    out_guard.created.push_back(d);
+    if (d == d.parent_path()) break;
+  }
   std::vector<Result> results;
   for (const auto& e : estimators) {
     Result r;

@@ -162,6 +162,12 @@ TEST_F(CliTest, RunWithBadConfigIsBadInputWithPosition) {
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("bad.yaml:2:"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
+  // The estimator's folder is staged inside OUT while it runs: the folders made for a nested OUT
+  // go too.
+  const Result nested = runCli("run --dataset " + ds.string() + " --estimator filter --config " + cfg.string() +
+                               " --out " + (dir_ / "a" / "b" / "run").string());
+  EXPECT_EQ(nested.code, 2) << nested.output;
+  EXPECT_FALSE(fs::exists(dir_ / "a"));
 }
 
 TEST_F(CliTest, SimulateRejectsBadArgumentsWithoutOutput) {
