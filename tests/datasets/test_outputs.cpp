@@ -30,17 +30,8 @@ fs::path tempDir(const std::string& name) {
   return d;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-void spit(const fs::path& p, const std::string& s) {
-  std::ofstream out(p, std::ios::binary);
-  out << s;
-}
+using test::slurp;
+using test::spit;
 
 bool bitEqual(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
