@@ -4,6 +4,8 @@
 // into `proprio run`'s output channel (written out while the filter runs) when it has one.
 #include <yaml-cpp/yaml.h>
 
+#include <stdexcept>
+
 #include "estimators.hpp"
 #include "proprio/datasets/io.hpp"
 #include "proprio/filter/options_yaml.hpp"
@@ -98,6 +100,7 @@ EstimatorOutput runFilter(const data::Dataset& ds, const YAML::Node& section, co
                                  {frame.tau.data(), frame.tau.size()},
                                  nullptr};
     if (f.update(in)) {
+      if (done == n) throw std::logic_error("SensorPlayback yielded more frames than its size()");
       const std::size_t i = done++;
       traj.t[i] = frame.t;
       traj.p_w_b[i] = f.position();
