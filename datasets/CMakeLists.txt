@@ -9,7 +9,7 @@ proprio_library(NAME datasets
     src/writer.cpp
     src/summary.cpp
     src/playback.cpp
-  DEPS proprio::core)
+  DEPS proprio::legged)
 
 # The simulator (proprio::sim) and the evaluation tools (proprio::eval) live in sub-folders.
 foreach(sub sim eval)

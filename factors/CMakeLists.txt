@@ -7,7 +7,6 @@ proprio_library(NAME factors
     src/imu_factor.cpp
     src/priors.cpp
     src/robust.cpp
-    src/contact_weight.cpp
     src/leg_odometry_factor.cpp
     src/split_state.cpp
     src/marginalization.cpp

@@ -2,12 +2,9 @@
 # GRF + contact, leg odometry, NLO (Grip et al. 2015), XKF (Johansen et al. 2017), LTV KF.
 proprio_library(NAME filter
   SOURCES
-    src/leg_kinematics_cache.cpp
-    src/contact.cpp
-    src/leg_odometry.cpp
     src/attitude_observer.cpp
     src/xkf.cpp
     src/ltv_kf.cpp
     src/proprio_filter.cpp
     src/options_yaml.cpp
-  DEPS proprio::core)
+  DEPS proprio::legged)

@@ -19,35 +19,19 @@ using namespace proprio;
 
 struct Log {
   data::Dataset dataset;
-  std::vector<filter::FilterInput> inputs;
-  std::vector<Eigen::VectorXd> q, qd, tau;
+  std::vector<legged::LeggedSample> inputs;
 };
 
-const Log& trotLog() {
-  static const Log log = [] {
+Log& trotLog() {
+  static Log log = [] {
     sim::SimOptions o;
     o.duration_s = 12.0;
     o.seed = 3;
     Log l;
     l.dataset = sim::simulate(o).dataset;
     data::SensorPlayback playback(l.dataset);
-    data::SensorFrame f;
-    while (playback.next(f)) {
-      l.q.emplace_back(f.q);
-      l.qd.emplace_back(f.qd);
-      l.tau.emplace_back(f.tau);
-      filter::FilterInput in;
-      in.t = f.t;
-      in.gyro = f.gyro;
-      in.acc = f.acc;
-      l.inputs.push_back(in);
-    }
-    for (std::size_t k = 0; k < l.inputs.size(); ++k) {
-      const auto n = l.q[k].size();
-      new (&l.inputs[k].q) Eigen::Map<const Eigen::VectorXd>(l.q[k].data(), n);
-      new (&l.inputs[k].qd) Eigen::Map<const Eigen::VectorXd>(l.qd[k].data(), n);
-      new (&l.inputs[k].tau) Eigen::Map<const Eigen::VectorXd>(l.tau[k].data(), n);
-    }
+    legged::LeggedSample f(l.dataset.robot->numJoints());
+    while (playback.next(f)) l.inputs.push_back(f);
     return l;
   }();
   return log;
@@ -63,15 +47,17 @@ ImuExtrinsics mountOf(const data::Dataset& ds) {
 // The log replayed with time stamps shifted by its length on every pass, so that the filter sees
 // one long, increasing stream.
 void BM_FilterUpdate(benchmark::State& state) {
-  const Log& log = trotLog();
+  Log& log = trotLog();
   filter::ProprioFilter f(log.dataset.robot, mountOf(log.dataset), filter::FilterOptions{});
   const double span = log.inputs.back().t - log.inputs.front().t + 1e-3;
   std::size_t k = 0;
   double offset = 0.0;
   for (auto _ : state) {
-    filter::FilterInput in = log.inputs[k];
+    legged::LeggedSample& in = log.inputs[k];
+    const double t = in.t;
     in.t += offset;
     benchmark::DoNotOptimize(f.update(in));
+    in.t = t;
     if (++k == log.inputs.size()) {
       k = 0;
       offset += span;
@@ -85,7 +71,7 @@ BENCHMARK(BM_FilterUpdate);
 void BM_ContactDetector(benchmark::State& state) {
   const Log& log = trotLog();
   const RobotModel& m = *log.dataset.robot;
-  filter::ContactDetector d(m, filter::ContactOptions{}, kStandardGravity);
+  legged::ContactDetector d(m, legged::ContactOptions{}, kStandardGravity);
   std::size_t k = 0;
   for (auto _ : state) {
     const auto& in = log.inputs[k];
@@ -98,7 +84,7 @@ BENCHMARK(BM_ContactDetector);
 
 void BM_LegOdometry(benchmark::State& state) {
   const Log& log = trotLog();
-  filter::LegOdometry lo(*log.dataset.robot);
+  legged::LegOdometry lo(*log.dataset.robot);
   bool stance[4] = {true, false, false, true};
   std::size_t k = 0;
   for (auto _ : state) {

@@ -39,14 +39,14 @@ double runOnce(const data::Dataset& ds, const smoother::SmootherOptions& o, long
   const std::clock_t c0 = std::clock();
   smoother::FactorGraphSmoother s(ds.robot, mount, o);
   data::SensorPlayback pb(ds);
-  data::SensorFrame fr;
-  while (pb.next(fr)) {
-    const filter::FilterInput in{fr.t, fr.gyro, fr.acc, {fr.q.data(), fr.q.size()}, {fr.qd.data(), fr.qd.size()},
-                                 {fr.tau.data(), fr.tau.size()}, nullptr};
+  legged::LeggedSample in(ds.robot->numJoints());
+  double sum = 0.0;
+  while (pb.next(in)) {
     s.update(in);
+    sum += s.estimate().p_w_b.z();  // what a caller reads per sample (fixed-lag)
   }
-  s.finish();
-  benchmark::DoNotOptimize(s.outputs().back().x.p_w_b);
+  s.finish(nullptr);
+  benchmark::DoNotOptimize(sum);
   *keyframes = s.stats().keyframes;
   return static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
 }

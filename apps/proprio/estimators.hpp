@@ -20,6 +20,7 @@
 #include "commands.hpp"
 #include "proprio/datasets/dataset.hpp"
 #include "proprio/datasets/outputs.hpp"
+#include "proprio/legged/estimator.hpp"
 
 namespace proprio::cli {
 
@@ -65,6 +66,19 @@ struct Estimator {
                                 OutputChannel* channel)>
       run;
 };
+
+/// Runs a streaming estimator over the dataset's sensor streams (SensorPlayback, one
+/// legged::LeggedSample per IMU sample) and collects its estimates as rows: into `channel`'s
+/// storage, published as they come, or returned when `channel` is null. The rows are the ones the
+/// estimator hands to its sink (legged::runEstimator): every accepted sample's causal estimate, or
+/// the batch smoother's smoothed trajectory at finish(). Fills `stats` from statistics().
+/// `progress(fraction)` is called about 200 times.
+EstimatorOutput runOverDataset(legged::Estimator& estimator, const data::Dataset& dataset,
+                               const std::function<void(double)>& progress, OutputChannel* channel);
+
+/// A YAML tree as JSON (for run.json's "config"): maps and sequences kept, scalars as bool, number
+/// or string.
+nlohmann::json yamlToJson(const YAML::Node& node);
 
 bool registerEstimator(Estimator estimator);
 /// All registered estimators, sorted by order.

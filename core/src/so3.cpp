@@ -167,6 +167,29 @@ Mat3 rotationFromRollPitchYaw(double roll, double pitch, double yaw) {
 
 double yawFromRotation(const Mat3& R) { return std::atan2(R(1, 0), R(0, 0)); }
 
+Vec3 orthogonalUnit(const Vec3& v, const Vec3& hint) {
+  Vec3 w = hint - v * v.dot(hint);
+  if (w.norm() < 1e-6) {
+    const Vec3 alt = std::abs(v.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+    w = alt - v * v.dot(alt);
+  }
+  return w.normalized();
+}
+
+Mat3 minimalRotationBetween(const Vec3& u, const Vec3& v, const Vec3& hint) {
+  const Vec3 axis = u.cross(v);
+  const double c = u.dot(v);
+  if (c > 0.0) {
+    // Rodrigues about k = u x v with sin = |k| and 1 - cos = 1 - c: Q = I + S(k) + S(k)^2 (1 - c)/|k|^2,
+    // and (1 - c)/|k|^2 = 1/(1 + c) for unit u, v (no cancellation for c > 0, no trigonometry).
+    const Mat3 K = skew(axis);
+    return Mat3::Identity() + K + (1.0 / (1.0 + c)) * (K * K);
+  }
+  const double s = axis.norm();
+  if (s > 1e-12) return expSO3(axis * (std::atan2(s, c) / s));
+  return expSO3(orthogonalUnit(v, hint) * kPi);
+}
+
 double rotationAngleBetween(const Mat3& Ra, const Mat3& Rb) {
   return logSO3(Ra.transpose() * Rb).norm();
 }

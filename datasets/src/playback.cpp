@@ -1,6 +1,5 @@
 // SensorPlayback: IMU-rate frames with the joint state interpolated at the IMU time stamps.
 #include <algorithm>
-#include <new>
 
 #include "proprio/datasets/io.hpp"
 
@@ -9,10 +8,6 @@ namespace proprio::data {
 SensorPlayback::SensorPlayback(const Dataset& dataset) : ds_(dataset), progress_(dataset.joints_progress.get()) {
   const auto& ti = ds_.imu.t;
   const auto& tj = ds_.joints.t;
-  const auto nj = static_cast<Eigen::Index>(ds_.joints.q.rows());
-  q_.setZero(nj);
-  qd_.setZero(nj);
-  tau_.setZero(nj);
   joints_ready_ = tj.size();
   if (progress_) joints_ready_ = progress_->waitFor(1);  // joints.csv is still being read
   if (ti.empty() || tj.empty() || joints_ready_ == 0) return;
@@ -27,7 +22,7 @@ SensorPlayback::SensorPlayback(const Dataset& dataset) : ds_(dataset), progress_
 
 std::size_t SensorPlayback::size() const { return k_end_ - k_begin_; }
 
-bool SensorPlayback::next(SensorFrame& frame) {
+bool SensorPlayback::next(legged::LeggedSample& frame) {
   if (k_ >= k_end_) return false;
   const double t = ds_.imu.t[k_];
   const auto& tj = ds_.joints.t;
@@ -47,26 +42,24 @@ bool SensorPlayback::next(SensorFrame& frame) {
     return false;
   }
   const auto j = static_cast<Eigen::Index>(j_);
+  const auto nj = ds_.joints.q.rows();
+  if (frame.q.size() != nj || frame.qd.size() != nj || frame.tau.size() != nj) frame.resize(static_cast<int>(nj));
   if (j_ + 1 < nj_samples) {
     // Linear interpolation: x(t) = (1 - a) x_j + a x_{j+1}, a = (t - t_j) / (t_{j+1} - t_j).
     const double a = (t - tj[j_]) / (tj[j_ + 1] - tj[j_]);
     const double b = 1.0 - a;
-    q_.noalias() = b * ds_.joints.q.col(j) + a * ds_.joints.q.col(j + 1);
-    qd_.noalias() = b * ds_.joints.qd.col(j) + a * ds_.joints.qd.col(j + 1);
-    tau_.noalias() = b * ds_.joints.tau.col(j) + a * ds_.joints.tau.col(j + 1);
+    frame.q.noalias() = b * ds_.joints.q.col(j) + a * ds_.joints.q.col(j + 1);
+    frame.qd.noalias() = b * ds_.joints.qd.col(j) + a * ds_.joints.qd.col(j + 1);
+    frame.tau.noalias() = b * ds_.joints.tau.col(j) + a * ds_.joints.tau.col(j + 1);
   } else {
-    q_ = ds_.joints.q.col(j);
-    qd_ = ds_.joints.qd.col(j);
-    tau_ = ds_.joints.tau.col(j);
+    frame.q = ds_.joints.q.col(j);
+    frame.qd = ds_.joints.qd.col(j);
+    frame.tau = ds_.joints.tau.col(j);
   }
   frame.t = t;
   frame.gyro = ds_.imu.gyro[k_];
   frame.acc = ds_.imu.acc[k_];
-  // Re-seat the views (Eigen's documented way to change what a Map points at).
-  using VecMap = Eigen::Map<const Eigen::VectorXd>;
-  new (&frame.q) VecMap(q_.data(), q_.size());
-  new (&frame.qd) VecMap(qd_.data(), qd_.size());
-  new (&frame.tau) VecMap(tau_.data(), tau_.size());
+  frame.has_mag = false;
   ++k_;
   return true;
 }

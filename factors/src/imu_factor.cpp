@@ -36,11 +36,9 @@ void ImuFactor::evaluateTangent(const double* xi, const double* xj, Eigen::Matri
   const Vec3& g = pre_->options().g_w;
   const double dt = pre_->deltaTime();
 
-  const Vec3 dbg = bgi - pre_->biasGyroLin();
-  const Vec3 corr = pre_->dR_dbg() * dbg;
-  const Mat3 dR = pre_->deltaR() * expSO3(corr);
-  const Vec3 dv = pre_->correctedDeltaV(bgi, bai);
-  const Vec3 dp = pre_->correctedDeltaP(bgi, bai);
+  CorrectedDeltasJacobians cj;
+  const CorrectedDeltas c = pre_->corrected(bgi, bai, Ji != nullptr ? &cj : nullptr);
+  const Mat3& dR = c.dR;
 
   const Mat3 RiT = Ri.transpose();
   const Vec3 v_term = RiT * (vj - vi - g * dt);
@@ -49,8 +47,8 @@ void ImuFactor::evaluateTangent(const double* xi, const double* xj, Eigen::Matri
   const Vec3 rR = logSO3(E);
 
   r->segment<3>(0) = rR;
-  r->segment<3>(3) = v_term - dv;
-  r->segment<3>(6) = p_term - dp;
+  r->segment<3>(3) = v_term - c.dv;
+  r->segment<3>(6) = p_term - c.dp;
   r->segment<3>(9) = bgj - bgi;
   r->segment<3>(12) = baj - bai;
 
@@ -60,18 +58,18 @@ void ImuFactor::evaluateTangent(const double* xi, const double* xj, Eigen::Matri
     Ji->setZero();
     // rows r_R
     Ji->block<3, 3>(0, kDTheta) = -JrInv * Rj.transpose() * Ri;
-    Ji->block<3, 3>(0, kDBg) = -JrInv * E.transpose() * rightJacobianSO3(corr) * pre_->dR_dbg();
+    Ji->block<3, 3>(0, kDBg) = -JrInv * E.transpose() * cj.dR_dbg;
     // rows r_v
     Ji->block<3, 3>(3, kDTheta) = skew(v_term);
     Ji->block<3, 3>(3, kDV) = -RiT;
-    Ji->block<3, 3>(3, kDBg) = -pre_->dv_dbg();
-    Ji->block<3, 3>(3, kDBa) = -pre_->dv_dba();
+    Ji->block<3, 3>(3, kDBg) = -cj.dv_dbg;
+    Ji->block<3, 3>(3, kDBa) = -cj.dv_dba;
     // rows r_p
     Ji->block<3, 3>(6, kDTheta) = skew(p_term);
     Ji->block<3, 3>(6, kDP) = -RiT;
     Ji->block<3, 3>(6, kDV) = -RiT * dt;
-    Ji->block<3, 3>(6, kDBg) = -pre_->dp_dbg();
-    Ji->block<3, 3>(6, kDBa) = -pre_->dp_dba();
+    Ji->block<3, 3>(6, kDBg) = -cj.dp_dbg;
+    Ji->block<3, 3>(6, kDBa) = -cj.dp_dba;
     // bias rows
     Ji->block<3, 3>(9, kDBg) = -Mat3::Identity();
     Ji->block<3, 3>(12, kDBa) = -Mat3::Identity();

@@ -130,23 +130,44 @@ PreintegratedDeltas ImuPreintegration::extrapolated(const Vec3& gyro, const Vec3
   return d;
 }
 
-Mat3 ImuPreintegration::correctedDeltaR(const Vec3& b_g) const { return d_.dR * expSO3(d_.JRg * (b_g - bg_lin_)); }
-Vec3 ImuPreintegration::correctedDeltaV(const Vec3& b_g, const Vec3& b_a) const {
-  return d_.dv + d_.Jvg * (b_g - bg_lin_) + d_.Jva * (b_a - ba_lin_);
+CorrectedDeltas correctRotationVelocity(const Mat3& dR, const Vec3& dv, const Mat3& JRg, const Mat3& Jvg,
+                                        const Mat3& Jva, const Vec3& dbg, const Vec3& dba,
+                                        CorrectedDeltasJacobians* jac) {
+  CorrectedDeltas c;
+  c.phi = JRg * dbg;
+  c.dR = dR * expSO3(c.phi);
+  c.dv = dv + Jvg * dbg + Jva * dba;
+  if (jac != nullptr) {
+    jac->dR_dbg = rightJacobianSO3(c.phi) * JRg;
+    jac->dv_dbg = Jvg;
+    jac->dv_dba = Jva;
+  }
+  return c;
 }
-Vec3 ImuPreintegration::correctedDeltaP(const Vec3& b_g, const Vec3& b_a) const {
-  return d_.dp + d_.Jpg * (b_g - bg_lin_) + d_.Jpa * (b_a - ba_lin_);
+
+CorrectedDeltas correctDeltas(const PreintegratedDeltas& d, const Vec3& dbg, const Vec3& dba,
+                              CorrectedDeltasJacobians* jac) {
+  CorrectedDeltas c = correctRotationVelocity(d.dR, d.dv, d.JRg, d.Jvg, d.Jva, dbg, dba, jac);
+  c.dp = d.dp + d.Jpg * dbg + d.Jpa * dba;
+  if (jac != nullptr) {
+    jac->dp_dbg = d.Jpg;
+    jac->dp_dba = d.Jpa;
+  }
+  return c;
+}
+
+PredictedState predictState(const CorrectedDeltas& c, double dt, const Mat3& R_w_bi, const Vec3& p_w_bi,
+                            const Vec3& v_w_bi, const Vec3& g_w) {
+  PredictedState out;
+  out.R_w_b = R_w_bi * c.dR;
+  out.v_w_b = v_w_bi + g_w * dt + R_w_bi * c.dv;
+  out.p_w_b = p_w_bi + v_w_bi * dt + 0.5 * g_w * dt * dt + R_w_bi * c.dp;
+  return out;
 }
 
 PredictedState ImuPreintegration::predict(const Mat3& R_w_bi, const Vec3& p_w_bi, const Vec3& v_w_bi,
                                           const Vec3& b_g, const Vec3& b_a) const {
-  const Vec3& g = options_->g_w;
-  const double dt = d_.dt;
-  PredictedState out;
-  out.R_w_b = R_w_bi * correctedDeltaR(b_g);
-  out.v_w_b = v_w_bi + g * dt + R_w_bi * correctedDeltaV(b_g, b_a);
-  out.p_w_b = p_w_bi + v_w_bi * dt + 0.5 * g * dt * dt + R_w_bi * correctedDeltaP(b_g, b_a);
-  return out;
+  return predictState(corrected(b_g, b_a), d_.dt, R_w_bi, p_w_bi, v_w_bi, options_->g_w);
 }
 
 }  // namespace proprio::factors

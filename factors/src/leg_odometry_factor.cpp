@@ -75,10 +75,8 @@ Vec3 LegVelocityFactor::predictedVelocity(const double* x_i, std::size_t k) cons
   const Sample& s = samples_[k];
   const Mat3 Ri = rotationOfBlock(x_i);
   const Eigen::Map<const Vec3> vi(x_i + kV), bg(x_i + kBg), ba(x_i + kBa);
-  const Vec3 dbg = bg - bg_lin_, dba = ba - ba_lin_;
-  const Mat3 dR = s.dR * expSO3(s.JRg * dbg);
-  const Vec3 u = Ri.transpose() * (vi + g_w_ * s.tau) + s.dv + s.Jvg * dbg + s.Jva * dba;
-  return dR.transpose() * u;
+  const CorrectedDeltas c = correctRotationVelocity(s.dR, s.dv, s.JRg, s.Jvg, s.Jva, bg - bg_lin_, ba - ba_lin_);
+  return c.dR.transpose() * (Ri.transpose() * (vi + g_w_ * s.tau) + c.dv);
 }
 
 template <typename Sink>
@@ -93,18 +91,20 @@ void LegVelocityFactor::forEachSample(const double* xi, bool with_jacobian, Sink
   Eigen::Matrix<double, 3, 12, Eigen::RowMajor> Jy;
   for (std::size_t k = 0; k < samples_.size(); ++k) {
     const Sample& s = samples_[k];
-    const Vec3 corr = s.JRg * dbg;
-    const Mat3 dRT = (s.dR * expSO3(corr)).transpose();
+    CorrectedDeltasJacobians cj;
+    const CorrectedDeltas cd =
+        correctRotationVelocity(s.dR, s.dv, s.JRg, s.Jvg, s.Jva, dbg, dba, with_jacobian ? &cj : nullptr);
+    const Mat3 dRT = cd.dR.transpose();
     const Vec3 a = RiT_vi + RiT_g * s.tau;  // R_iᵀ (v_i + g τ)
-    const Vec3 u = a + s.dv + s.Jvg * dbg + s.Jva * dba;
+    const Vec3 u = a + cd.dv;
     const Vec3 pred = dRT * u;
     const Vec3 c = std::sqrt(std::max(s.weight, 0.0)) * inv_sigma_;
     r = c.asDiagonal() * (pred - s.v_b);
     if (with_jacobian) {
       Jy.block<3, 3>(0, 0) = dRT * skew(a);
       Jy.block<3, 3>(0, 3) = dRT * RiT;
-      Jy.block<3, 3>(0, 6) = dRT * s.Jvg + skew(pred) * rightJacobianSO3(corr) * s.JRg;
-      Jy.block<3, 3>(0, 9) = dRT * s.Jva;
+      Jy.block<3, 3>(0, 6) = dRT * cj.dv_dbg + skew(pred) * cj.dR_dbg;
+      Jy.block<3, 3>(0, 9) = dRT * cj.dv_dba;
       Jy = c.asDiagonal() * Jy;
       applyRobustCorrection(loss_.get(), r, &Jy);
       sink(k, r, &Jy);
@@ -158,10 +158,11 @@ bool LegVelocityFactor::gramIsotropic(const double* xi, double* G_out) const {
   Mat3 Saa = Mat3::Zero(), SNg = Mat3::Zero(), SNa = Mat3::Zero(), Tag = Mat3::Zero(), Taa = Mat3::Zero();
   Mat3 Sgg = Mat3::Zero(), Sga = Mat3::Zero(), Sxx = Mat3::Zero();
   for (const Sample& s : samples_) {
-    const Vec3 corr = s.JRg * dbg;
-    const Mat3 dR = s.dR * expSO3(corr);
+    CorrectedDeltasJacobians cj;
+    const CorrectedDeltas cd = correctRotationVelocity(s.dR, s.dv, s.JRg, s.Jvg, s.Jva, dbg, dba, &cj);
+    const Mat3& dR = cd.dR;
     const Vec3 a = RiT_vi + RiT_g * s.tau;
-    const Vec3 u = a + s.dv + s.Jvg * dbg + s.Jva * dba;
+    const Vec3 u = a + cd.dv;
     const Vec3 n = u - dR * s.v_b;
     double w = std::max(s.weight, 0.0) * inv_sigma2;
     if (loss_) {
@@ -171,8 +172,8 @@ bool LegVelocityFactor::gramIsotropic(const double* xi, double* G_out) const {
       if (sq > 0.0 && rho[2] > 0.0) return false;  // α != 0: not a scalar correction
       w *= rho[1];
     }
-    const Mat3 Ng = s.Jvg + skew(u) * (dR * rightJacobianSO3(corr) * s.JRg);
-    const Mat3& Na = s.Jva;
+    const Mat3 Ng = cj.dv_dbg + skew(u) * (dR * cj.dR_dbg);
+    const Mat3& Na = cj.dv_dba;
     const Vec3 wa = w * a, wn = w * n;
     const Mat3 wNg = w * Ng, wNa = w * Na;
     const Mat3 Swa = skew(wa);

@@ -12,15 +12,6 @@ void require(bool ok, const std::string& message) {
   if (!ok) throw InputError(ErrorKind::kBadOption, "filter.nlo", 0, 0, message);
 }
 
-// A unit vector orthogonal to v (unit), as close as possible to `hint`.
-Vec3 orthogonalUnit(const Vec3& v, const Vec3& hint) {
-  Vec3 w = hint - v * v.dot(hint);
-  if (w.norm() < 1e-6) {
-    const Vec3 alt = std::abs(v.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
-    w = alt - v * v.dot(alt);
-  }
-  return w.normalized();
-}
 }  // namespace
 
 void NloOptions::validate() const {
@@ -33,20 +24,6 @@ void NloOptions::validate() const {
   require(std::isfinite(second_reference_weight) && second_reference_weight > 0.0,
           "second_reference_weight must be > 0");
   require(std::isfinite(min_specific_force) && min_specific_force >= 0.0, "min_specific_force must be >= 0 [m/s^2]");
-}
-
-Mat3 minimalRotationBetween(const Vec3& u, const Vec3& v, const Vec3& hint) {
-  const Vec3 axis = u.cross(v);
-  const double c = u.dot(v);
-  if (c > 0.0) {
-    // Rodrigues about k = u x v with sin = |k| and 1 - cos = 1 - c: Q = I + S(k) + S(k)^2 (1 - c)/|k|^2,
-    // and (1 - c)/|k|^2 = 1/(1 + c) for unit u, v (no cancellation for c > 0, no trigonometry).
-    const Mat3 K = skew(axis);
-    return Mat3::Identity() + K + (1.0 / (1.0 + c)) * (K * K);
-  }
-  const double s = axis.norm();
-  if (s > 1e-12) return expSO3(axis * (std::atan2(s, c) / s));
-  return expSO3(orthogonalUnit(v, hint) * M_PI);
 }
 
 Vec3 biasProjection(const Vec3& b, const Vec3& tau, double M, double margin) {

@@ -12,17 +12,14 @@ void require(bool ok, const std::string& message) {
   if (!ok) throw InputError(ErrorKind::kBadOption, "filter", 0, 0, message);
 }
 
-// Gain of a first-order low-pass with cut-off fc [Hz] for one step of dt [s].
-double lowPassGain(double fc, double dt) { return 1.0 - std::exp(-2.0 * M_PI * fc * dt); }
+using legged::lowPassGain;
 }  // namespace
 
 void FilterOptions::validate() const {
   require(gravity_w.allFinite() && gravity_w.norm() > 0.0, "gravity_w must be a finite non-zero vector [m/s^2]");
   require(std::isfinite(max_dt) && max_dt > 0.0, "max_dt must be > 0 [s]");
-  require(std::isfinite(imu.domega_cutoff_hz) && imu.domega_cutoff_hz > 0.0, "imu.domega_cutoff_hz must be > 0 [Hz]");
-  require(init.rpy.allFinite() && init.gyro_bias.allFinite() && init.position.allFinite() &&
-              init.velocity.allFinite(),
-          "init: every value must be finite");
+  imu.validate();
+  init.validate();
   require(std::isfinite(nlo.legodom_acceleration_cutoff_hz) && nlo.legodom_acceleration_cutoff_hz > 0.0,
           "nlo.legodom_acceleration_cutoff_hz must be > 0 [Hz]");
   require(nlo.magnetic_field_w.allFinite() && nlo.magnetic_field_w.norm() > 0.0,
@@ -42,21 +39,21 @@ ProprioFilter::ProprioFilter(std::shared_ptr<const RobotModel> model, const ImuE
       options_(options),
       up_w_(-options.gravity_w.normalized()),
       g_(options.gravity_w.norm()),
+      imu_(mount, options.imu),
       kin_(*model_),
       contact_(*model_, options.contact, options.gravity_w.norm()),
       legodom_(*model_),
       nlo_(options.nlo, -options.gravity_w),
       xkf_(options.xkf, -options.gravity_w, options.gravity_w.norm()),
       kf_(options.kf),
-      stance_(new bool[static_cast<std::size_t>(model_->numLegs())]()) {}
+      stance_(new bool[static_cast<std::size_t>(model_->numLegs())]()),
+      leg_estimates_(static_cast<std::size_t>(model_->numLegs())) {
+  estimate_.legs = leg_estimates_;
+}
 
-void ProprioFilter::setInitialState(const Mat3& R_w_b, const Vec3& p_w_b, const Vec3& v_w_b,
-                                    const Vec3& gyro_bias_imu) {
+void ProprioFilter::setInitialState(const legged::InitialState& state) {
   has_initial_state_ = true;
-  init_R_ = R_w_b;
-  options_.init.position = p_w_b;
-  options_.init.velocity = v_w_b;
-  options_.init.gyro_bias = gyro_bias_imu;
+  initial_state_ = state;
 }
 
 Vec3 ProprioFilter::varAttitude() const {
@@ -67,50 +64,41 @@ Vec3 ProprioFilter::varGyroBias() const {
   return options_.xkf.enabled ? Vec3(xkf_.covariance().diagonal().tail<3>()) : Vec3::Zero();
 }
 
-void ProprioFilter::initialize(const FilterInput& in, const Vec3& omega_m_b) {
-  const Vec3 bias_b = mount_.R_b_imu * options_.init.gyro_bias;
-  omega_b_ = omega_m_b - bias_b;
-  domega_b_.setZero();
-  f_b_ = options_.imu.lever_arm ? baseSpecificForce(mount_, in.acc, omega_b_, domega_b_) : Vec3(mount_.R_b_imu * in.acc);
-  Mat3 R0;
-  if (has_initial_state_) {
-    R0 = init_R_;
-  } else if (options_.init.attitude == InitialAttitude::kRollPitchYaw) {
-    R0 = rotationFromRollPitchYaw(options_.init.rpy.x(), options_.init.rpy.y(), options_.init.rpy.z());
-  } else {
-    R0 = f_b_.norm() > 0.0 ? minimalRotationBetween(f_b_.normalized(), up_w_, Vec3::UnitX()) : Mat3::Identity();
-  }
+void ProprioFilter::initialize(const legged::LeggedSample& in) {
+  imu_.reset(in.gyro);
+  const Vec3 gyro_bias = has_initial_state_ ? initial_state_.gyro_bias_imu : options_.init.gyro_bias;
+  const Vec3 bias_b = mount_.R_b_imu * gyro_bias;
+  omega_b_ = imu_.lastMeasuredRate() - bias_b;
+  f_b_ = imu_.specificForce(in.acc, omega_b_);
+  const Mat3 R0 = has_initial_state_ ? initial_state_.R_w_b : legged::initialAttitude(options_.init, f_b_, up_w_);
   nlo_.reset(R0, bias_b);
   xkf_.reset(R0, bias_b);
-  kf_.reset(options_.init.position, options_.init.velocity);
+  if (has_initial_state_)
+    kf_.reset(initial_state_.p_w_b, initial_state_.v_w_b);
+  else
+    kf_.reset(options_.init.position, options_.init.velocity);
   R_w_b_ = R0;
   bias_b_ = bias_b;
-  omega_m_prev_ = omega_m_b;
   initialized_ = true;
 }
 
-void ProprioFilter::legStage(const FilterInput& in, double t) {
+void ProprioFilter::legStage(const legged::LeggedSample& in) {
   const Vec3 g_b = R_w_b_.transpose() * options_.gravity_w;
   kin_.update(in.q);
-  contact_.update(t, in.q, in.qd, in.tau, omega_b_, g_b, &kin_);
+  contact_.update(in.t, in.q, in.qd, in.tau, omega_b_, g_b, &kin_);
   for (int i = 0; i < model_->numLegs(); ++i) stance_[static_cast<std::size_t>(i)] = contact_.leg(i).alpha;
   legodom_.update(in.q, in.qd, omega_b_, stance_.get(), &kin_);
 }
 
-bool ProprioFilter::update(const FilterInput& in) {
-  const int nj = model_->numJoints();
-  const bool finite = std::isfinite(in.t) && in.gyro.allFinite() && in.acc.allFinite() && in.q.size() == nj &&
-                      in.qd.size() == nj && in.tau.size() == nj && in.q.allFinite() && in.qd.allFinite() &&
-                      in.tau.allFinite() && (in.mag == nullptr || in.mag->allFinite());
-  if (!finite || (initialized_ && !(in.t > t_))) {
+bool ProprioFilter::update(const legged::LeggedSample& in) {
+  if (!in.valid(model_->numJoints()) || (initialized_ && !(in.t > t_))) {
     ++stats_.rejected_samples;
     return false;
   }
-  const Vec3 omega_m_b = baseAngularVelocity(mount_, in.gyro);
   if (!initialized_) {
-    initialize(in, omega_m_b);
+    initialize(in);
     t_ = in.t;
-    legStage(in, in.t);
+    legStage(in);
     ++stats_.samples;
     return true;
   }
@@ -118,12 +106,9 @@ bool ProprioFilter::update(const FilterInput& in) {
   if (dt > options_.max_dt) ++stats_.time_gaps;
 
   // 1. IMU at the base: domega_b from the low-passed gyro difference, lever arm removed.
-  const double a_w = lowPassGain(options_.imu.domega_cutoff_hz, dt);
-  domega_b_ += a_w * ((omega_m_b - omega_m_prev_) * (1.0 / dt) - domega_b_);
-  omega_m_prev_ = omega_m_b;
-  const Vec3 omega_prior = omega_m_b - bias_b_;
-  f_b_ = options_.imu.lever_arm ? baseSpecificForce(mount_, in.acc, omega_prior, domega_b_)
-                                : Vec3(mount_.R_b_imu * in.acc);
+  imu_.update(in.gyro, dt);
+  const Vec3& omega_m_b = imu_.lastMeasuredRate();
+  f_b_ = imu_.specificForce(in.acc, omega_m_b - bias_b_);
 
   // 2. Attitude: NLO, then the XKF linearised about it.
   Vec3 y_gravity_b = f_b_;
@@ -131,8 +116,8 @@ bool ProprioFilter::update(const FilterInput& in) {
   Vec3 mag_b;
   const Vec3* y2_b = nullptr;
   const Vec3* y2_w = nullptr;
-  if (options_.nlo.use_magnetometer && in.mag != nullptr) {
-    mag_b = mount_.R_b_imu * (*in.mag);
+  if (options_.nlo.use_magnetometer && in.has_mag) {
+    mag_b = mount_.R_b_imu * in.mag;
     y2_b = &mag_b;
     y2_w = &options_.nlo.magnetic_field_w;
   }
@@ -150,7 +135,7 @@ bool ProprioFilter::update(const FilterInput& in) {
   t_ = in.t;
 
   // 3-4. GRF, contact and leg odometry.
-  legStage(in, in.t);
+  legStage(in);
   if (options_.nlo.remove_legodom_acceleration) {
     if (legodom_.valid() && v_lo_prev_valid_) {
       const Vec3 a_b = (legodom_.velocity() - v_lo_prev_) / dt + omega_b_.cross(legodom_.velocity());
@@ -173,6 +158,60 @@ bool ProprioFilter::update(const FilterInput& in) {
   }
   ++stats_.samples;
   return true;
+}
+
+legged::EstimateLayout ProprioFilter::layout() const {
+  legged::EstimateLayout l;
+  l.estimator = "filter";
+  for (const Leg& leg : model_->legs()) l.feet.push_back(leg.name);
+  l.covariance = true;
+  return l;
+}
+
+const legged::LeggedEstimate& ProprioFilter::estimate() const {
+  legged::LeggedEstimate& e = estimate_;
+  e.t = t_;
+  e.R_w_b = R_w_b_;
+  e.p_w_b = position();
+  e.v_w_b = velocity();
+  e.gyro_bias = gyroBiasImu();
+  e.var_p = varPosition();
+  e.var_v = varVelocity();
+  e.var_theta = varAttitude();
+  // The bias covariance rotated from the base into the IMU frame (its diagonal).
+  const Mat3 P_bb = xkf_.covariance().bottomRightCorner<3, 3>();
+  e.var_gyro_bias = options_.xkf.enabled ? Vec3((mount_.R_b_imu.transpose() * P_bb * mount_.R_b_imu).diagonal())
+                                         : Vec3::Zero();
+  e.legodom_v_b = legodom_.velocity();
+  e.legodom_v_w = R_w_b_ * legodom_.velocity();
+  e.n_stance = legodom_.numStance();
+  for (int l = 0; l < model_->numLegs(); ++l) {
+    const legged::LegContact& c = contact_.leg(l);
+    legged::LegEstimate& le = leg_estimates_[static_cast<std::size_t>(l)];
+    le.contact = c.alpha;
+    le.force_norm = c.force_norm;
+  }
+  return e;
+}
+
+legged::EstimatorStatistics ProprioFilter::statistics() const {
+  const FilterStats& s = stats_;
+  const auto d = [](long long v) { return static_cast<double>(v); };
+  return {{"samples", d(s.samples)},
+          {"rejected_samples", d(s.rejected_samples)},
+          {"time_gaps", d(s.time_gaps)},
+          {"nlo_gravity_rejected", d(s.nlo_gravity_rejected)},
+          {"xkf_rejected", d(s.xkf_rejected)},
+          {"xkf_resets", d(s.xkf_resets)},
+          {"legodom_updates", d(s.legodom_updates)},
+          {"legodom_missing", d(s.legodom_missing)},
+          {"legodom_rejected", d(s.legodom_rejected)},
+          {"contact_threshold_n", contact_.epsilon()},
+          {"rejected_measurements", d(rejectedMeasurements())}};
+}
+
+long long ProprioFilter::rejectedMeasurements() const {
+  return stats_.rejected_samples + stats_.nlo_gravity_rejected + stats_.xkf_rejected + stats_.legodom_rejected;
 }
 
 }  // namespace proprio::filter

@@ -1,13 +1,16 @@
+#include "proprio/smoother/options.hpp"
+
 #include <cmath>
 #include <string>
 
 #include "proprio/core/error.hpp"
-#include "proprio/smoother/smoother.hpp"
+#include "proprio/core/yaml_util.hpp"
+#include "proprio/legged/option_schemas.hpp"
 
 namespace proprio::smoother {
 
 namespace {
-[[noreturn]] void bad(const std::string& what) { throw InputError(ErrorKind::kBadOption, "<options>", 0, 0, what); }
+[[noreturn]] void bad(const std::string& what) { throw InputError(ErrorKind::kBadOption, "smoother", 0, 0, what); }
 void positive(double v, const char* name) {
   if (!(std::isfinite(v) && v > 0.0)) bad(std::string(name) + " must be a finite number > 0, got " + std::to_string(v));
 }
@@ -18,19 +21,16 @@ void SmootherOptions::validate() const {
   positive(keyframe_rate_hz, "keyframe_rate_hz");
   positive(window_s, "window_s");
   if (window_s * keyframe_rate_hz < 1.0 - 1e-9) bad("window_s must hold at least two keyframes (window_s >= 1 / keyframe_rate_hz)");
-  positive(domega_cutoff_hz, "domega_cutoff_hz");
+  imu_front_end.validate();
   imu.validate();
-  positive(reintegrate_gyro_bias, "reintegrate_gyro_bias");
-  positive(reintegrate_acc_bias, "reintegrate_acc_bias");
+  positive(reintegrate_gyro_bias, "imu.reintegrate_gyro_bias");
+  positive(reintegrate_acc_bias, "imu.reintegrate_acc_bias");
   legodom.validate();
-  {
-    factors::ContactWeightOptions c = contact;
-    if (c.force_threshold <= 0.0) c.force_threshold = 0.0;  // resolved from filter_contact
-    c.validate();
-  }
-  filter_contact.validate();
+  contact.validate();
+  soft_contact.validate();
   if (!(std::isfinite(min_sample_weight) && min_sample_weight >= 0.0 && min_sample_weight < 1.0))
-    bad("min_sample_weight must be in [0, 1)");
+    bad("contact.min_sample_weight must be in [0, 1)");
+  init.validate();
   positive(prior.roll_pitch_sigma, "prior.roll_pitch_sigma");
   positive(prior.yaw_sigma, "prior.yaw_sigma");
   positive(prior.position_sigma, "prior.position_sigma");
@@ -40,14 +40,75 @@ void SmootherOptions::validate() const {
   if (solver.max_iterations < 1) bad("solver.max_iterations must be >= 1");
   if (solver.batch_max_iterations < 1) bad("solver.batch_max_iterations must be >= 1");
   if (solver.batch_reweight_passes < 0) bad("solver.batch_reweight_passes must be >= 0");
-  filter.validate();
 }
 
-void requireSuiteSparse() {
-  if (!ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE))
-    throw std::runtime_error(
-        "this Ceres build has no SuiteSparse: SPARSE_NORMAL_CHOLESKY with SUITE_SPARSE is required by the "
-        "smoothers (install libsuitesparse-dev and a Ceres built against it)");
+std::vector<config::OptionEntry> smootherOptionsSchema(SmootherOptions& o) {
+  using config::field;
+  using config::section;
+  std::vector<config::OptionEntry> imu = legged::imuFrontEndSchema(o.imu_front_end);
+  for (auto&& e : std::vector<config::OptionEntry>{
+           field("gyro_noise_density", &o.imu.gyro_noise_density, "[rad/s/sqrt(Hz)] gyro white noise of the factors"),
+           field("acc_noise_density", &o.imu.acc_noise_density,
+                 "[m/s^2/sqrt(Hz)] accelerometer white noise (a model noise that absorbs vibration)"),
+           field("gyro_bias_random_walk", &o.imu.gyro_bias_random_walk, "[rad/s^2/sqrt(Hz)]"),
+           field("acc_bias_random_walk", &o.imu.acc_bias_random_walk, "[m/s^3/sqrt(Hz)]"),
+           field("reintegrate_gyro_bias", &o.reintegrate_gyro_bias,
+                 "[rad/s] re-integrate an interval when its gyro bias moves further"),
+           field("reintegrate_acc_bias", &o.reintegrate_acc_bias,
+                 "[m/s^2] re-integrate when the accelerometer bias moves further")})
+    imu.push_back(std::move(e));
+  std::vector<config::OptionEntry> contact = legged::contactSchema(o.contact);
+  for (auto&& e : legged::softContactSchema(o.soft_contact)) contact.push_back(std::move(e));
+  contact.push_back(field("min_sample_weight", &o.min_sample_weight, "[-] samples with a lower weight W are left out"));
+  return {
+      field("gravity_w", &o.gravity_w, "[m/s^2] gravity in the world frame (z up)"),
+      field("keyframe_rate_hz", &o.keyframe_rate_hz, "[Hz] keyframes per second"),
+      field("window_s", &o.window_s, "[s] fixed-lag window (batch: the causal pass)"),
+      section("imu", "IMU front end and preintegration noise", std::move(imu)),
+      section("legodom", "leg-odometry velocity factors",
+              {field("sigma", &o.legodom.sigma_v, "[m/s] per-sample sigma per base axis"),
+               config::choice("loss", &o.legodom.loss,
+                              {{"none", factors::RobustLoss::kNone},
+                               {"huber", factors::RobustLoss::kHuber},
+                               {"cauchy", factors::RobustLoss::kCauchy}},
+                              "robust loss per sample"),
+               field("loss_scale", &o.legodom.loss_scale, "[sigma] scale of the robust loss")}),
+      section("contact", "GRF threshold (eq. 4, as the filter's) and soft-contact weights", std::move(contact)),
+      section("init", "state at the first sample", legged::initialStateSchema(o.init)),
+      section("prior", "prior on the first keyframe (gauge and initial uncertainty)",
+              {field("roll_pitch_sigma", &o.prior.roll_pitch_sigma, "[rad]"),
+               field("yaw_sigma", &o.prior.yaw_sigma, "[rad]"),
+               field("position_sigma", &o.prior.position_sigma, "[m]"),
+               field("velocity_sigma", &o.prior.velocity_sigma, "[m/s]"),
+               field("gyro_bias_sigma", &o.prior.gyro_bias_sigma, "[rad/s]"),
+               field("acc_bias_sigma", &o.prior.acc_bias_sigma, "[m/s^2]")}),
+      section("solver", "Ceres",
+              {field("max_iterations", &o.solver.max_iterations, "[-] per keyframe solve"),
+               field("dense", &o.solver.dense, "fixed-lag: dense normal Cholesky instead of SuiteSparse"),
+               field("batch_max_iterations", &o.solver.batch_max_iterations, "[-] batch solve"),
+               field("batch_reweight_passes", &o.solver.batch_reweight_passes,
+                     "[-] batch: re-weight the soft contacts from the solution and solve again"),
+               field("covariance", &o.solver.covariance, "output the newest keyframe's marginal covariance")}),
+  };
+}
+
+SmootherOptions smootherOptionsFromYaml(const YAML::Node& section, const std::string& file, Mode mode) {
+  SmootherOptions o;
+  o.mode = mode;
+  const std::string name = mode == Mode::kBatch ? "batch" : "smoother";
+  config::readOptions(smootherOptionsSchema(o), section, file, name);
+  try {
+    o.validate();
+  } catch (const InputError& e) {
+    if (section.IsDefined() && !section.IsNull()) throw yaml::errorAt(section, file, ErrorKind::kBadOption, e.message());
+    throw InputError(ErrorKind::kBadOption, file, 0, 0, e.message());
+  }
+  return o;
+}
+
+std::string smootherOptionsToYaml(const SmootherOptions& options) {
+  SmootherOptions o = options;
+  return config::writeOptions(smootherOptionsSchema(o));
 }
 
 }  // namespace proprio::smoother

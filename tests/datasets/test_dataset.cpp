@@ -257,7 +257,7 @@ TEST(Playback, InterpolatesJointsAtImuTimes) {
   // IMU from 0.0123 (1 kHz, 60 samples: last 0.0713); joints 0.0150 .. 0.0530.
   // IMU samples inside [0.0150, 0.0530]: k = 3 (0.0153) .. 40 (0.0523) -> 38 frames.
   EXPECT_EQ(pb.size(), 38u);
-  SensorFrame f;
+  legged::LeggedSample f;
   std::size_t count = 0;
   double max_err = 0.0;
   while (pb.next(f)) {
@@ -281,7 +281,7 @@ TEST(Playback, InterpolatesJointsAtImuTimes) {
   // (0.0210) and 4 (0.0230) with weight 0.65 on sample 4.
   Dataset ds2 = smallDataset(60, 20);
   SensorPlayback pb2(ds2);
-  SensorFrame g;
+  legged::LeggedSample g;
   while (pb2.next(g) && pb2.imuIndex() - 1 < 10) {
   }
   EXPECT_NEAR(g.t, 0.0223, 1e-15);
@@ -303,7 +303,7 @@ TEST(Playback, NextDoesNotAllocate) {
   }
   const Dataset ds = smallDataset(400, 150);
   SensorPlayback pb(ds);
-  SensorFrame f;
+  legged::LeggedSample f(ds.robot->numJoints());  // sized once: the playback only overwrites it
   double sum = 0.0;
   startCountingAllocations();
   std::size_t n = 0;
@@ -321,7 +321,7 @@ TEST(Playback, NoOverlapGivesNoFrames) {
   Dataset ds = smallDataset(10, 5);
   for (auto& t : ds.joints.t) t += 10.0;
   SensorPlayback pb(ds);
-  SensorFrame f;
+  legged::LeggedSample f;
   EXPECT_EQ(pb.size(), 0u);
   EXPECT_FALSE(pb.next(f));
 }
@@ -469,7 +469,7 @@ std::vector<double> playbackFrames(const Dataset& ds) {
   SensorPlayback pb(ds);
   std::vector<double> out;
   out.push_back(static_cast<double>(pb.size()));
-  SensorFrame f;
+  legged::LeggedSample f;
   while (pb.next(f)) {
     out.push_back(f.t);
     for (int i = 0; i < 3; ++i) out.insert(out.end(), {f.gyro[i], f.acc[i]});

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <random>
 
+#include <ceres/gradient_checker.h>
+
 #include "proprio/core/imu.hpp"
 #include "proprio/factors/state_manifold.hpp"
 
@@ -53,5 +55,18 @@ struct AnalyticTrajectory {
     return idealImuReading(mount, R(t), omega_b, Vec3::Zero(), a(t), g_w);
   }
 };
+
+/// The largest difference between a probe's analytic and numerical tangent Jacobians, relative
+/// to the largest numerical entry of the same block: a block-wise relative error. (The checker's
+/// own element-wise relative error is the rounding noise of central differences on entries that
+/// are 1e-9 of the block's scale.)
+inline double blockRelativeJacobianError(const ceres::GradientChecker::ProbeResults& r) {
+  double worst = 0.0;
+  for (std::size_t k = 0; k < r.local_jacobians.size(); ++k) {
+    const double scale = std::max(r.local_numeric_jacobians[k].cwiseAbs().maxCoeff(), 1e-300);
+    worst = std::max(worst, (r.local_jacobians[k] - r.local_numeric_jacobians[k]).cwiseAbs().maxCoeff() / scale);
+  }
+  return worst;
+}
 
 }  // namespace proprio::factors::test

@@ -9,7 +9,6 @@
 
 #include "factor_test_utils.hpp"
 #include "proprio/core/error.hpp"
-#include "proprio/factors/contact_weight.hpp"
 #include "proprio/factors/imu_factor.hpp"
 #include "proprio/factors/leg_odometry_factor.hpp"
 #include "proprio/factors/priors.hpp"
@@ -472,28 +471,6 @@ TEST(FactorJacobians, SplitStateBlocks) {
   EXPECT_EQ(r1, r2);
   EXPECT_LT((Jq * Pq - Jt.leftCols<3>()).norm(), 1e-12 * Jt.norm());
   EXPECT_EQ(Je, Jt.rightCols<12>());
-}
-
-TEST(ContactWeights, BinaryAndSoft) {
-  ContactWeightOptions o;
-  o.soft = false;
-  EXPECT_EQ(forceContactProbability(o.force_threshold + 1.0, o), 1.0);
-  EXPECT_EQ(forceContactProbability(o.force_threshold - 1.0, o), 0.0);
-  EXPECT_EQ(consistencyProbability(10.0, o), 1.0);
-  o.soft = true;
-  EXPECT_NEAR(forceContactProbability(o.force_threshold, o), 0.5, 1e-12);
-  EXPECT_GT(forceContactProbability(300.0, o), 0.999);
-  EXPECT_LT(forceContactProbability(0.0, o), 0.02);
-  EXPECT_NEAR(consistencyProbability(o.consistency_sigma, o), std::exp(-0.5), 1e-12);
-  o.use_consistency = false;
-  EXPECT_EQ(consistencyProbability(10.0, o), 1.0);
-  const Vec3 v[] = {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(5, 5, 5)};
-  const double w[] = {0.5, 0.25, 0.0};
-  const auto c = combineLegVelocities(v, w);
-  EXPECT_LT((c.v_b - Vec3(2.0 / 3.0, 1.0 / 3.0, 0.0)).norm(), 1e-12);
-  EXPECT_EQ(c.weight, 0.5);
-  o.force_scale = 0.0;
-  EXPECT_THROW(o.validate(), InputError);
 }
 
 }  // namespace

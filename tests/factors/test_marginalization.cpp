@@ -18,6 +18,7 @@ namespace proprio::factors {
 namespace {
 
 using test::AnalyticTrajectory;
+using test::blockRelativeJacobianError;
 using test::randomState;
 using test::randomVec;
 
@@ -149,7 +150,8 @@ TEST(Marginalization, NavigationPriorJacobiansAndSecondOrderCost) {
     sm.Plus(x1, d.data(), y);
     ceres::GradientChecker::ProbeResults res;
     const double* params[] = {y};
-    EXPECT_TRUE(checker.Probe(params, 1e-6, &res)) << res.error_log;
+    checker.Probe(params, 1e-6, &res);
+    EXPECT_LT(blockRelativeJacobianError(res), 1e-8) << res.error_log;
   }
 
   // At x1 ⊞ δ (small), the prior's cost equals min over x0 of the eliminated factors' cost, up to

@@ -189,9 +189,9 @@ TEST(Preintegration, FirstOrderCorrectionAndReintegration) {
     const Vec3 bg = Vec3(1.0, -2.0, 0.5) * s, ba = Vec3(-3.0, 1.0, 2.0) * s * 10;
     ImuPreintegration fresh(&o, bg, ba);
     for (const auto& m : readings) fresh.integrate(m.gyro, m.acc, Vec3::Zero(), 1e-3);
-    const double err = (pre.correctedDeltaP(bg, ba) - fresh.deltaP()).norm() +
-                       (pre.correctedDeltaV(bg, ba) - fresh.deltaV()).norm() +
-                       rotationAngleBetween(pre.correctedDeltaR(bg), fresh.deltaR());
+    const CorrectedDeltas c = pre.corrected(bg, ba);
+    const double err = (c.dp - fresh.deltaP()).norm() + (c.dv - fresh.deltaV()).norm() +
+                       rotationAngleBetween(c.dR, fresh.deltaR());
     if (level == 1) {
       EXPECT_LT(err, 0.3 * prev);  // quadratic: 1/4 expected
     }

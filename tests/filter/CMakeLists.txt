@@ -1,19 +1,17 @@
-# proprio::filter: GRF + contact, leg odometry, NLO, XKF, LTV KF and the whole streaming filter.
+# proprio::filter: NLO, XKF, LTV KF and the whole streaming filter.
 proprio_test(NAME test_filter
   SOURCES
-    test_contact.cpp
-    test_leg_odometry.cpp
     test_attitude_observer.cpp
     test_xkf.cpp
     test_ltv_kf.cpp
     test_proprio_filter.cpp
-  DEPS proprio::filter
+  DEPS proprio::filter proprio_test_helpers
   TIMEOUT 120)
 
 # Its own binary: the allocation counter (tests/common) interposes malloc / operator new.
 proprio_test(NAME test_filter_alloc
   SOURCES test_filter_alloc.cpp
-  DEPS proprio::filter proprio_test_alloc_counter
+  DEPS proprio::filter proprio_test_alloc_counter proprio_test_helpers
   TIMEOUT 60)
 
 # Against the simulator's ground truth: GRF, leg odometry, attitude and the paper's findings.

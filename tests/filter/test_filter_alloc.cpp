@@ -34,12 +34,12 @@ TEST(ProprioFilterAlloc, UpdateDoesNotAllocate) {
     legInverseDynamics(leg, q.segment(leg.first_joint, leg.dof), zero, zero, base, ws, t, &F);
     tau.segment(leg.first_joint, leg.dof) = t;
   }
-  FilterInput in;
+  legged::LeggedSample in;
   in.gyro = Vec3(1e-3, -2e-3, 5e-4);
   in.acc = mount.R_b_imu.transpose() * Vec3(0.01, 0.0, kStandardGravity);
-  new (&in.q) Eigen::Map<const Eigen::VectorXd>(q.data(), q.size());
-  new (&in.qd) Eigen::Map<const Eigen::VectorXd>(qd.data(), qd.size());
-  new (&in.tau) Eigen::Map<const Eigen::VectorXd>(tau.data(), tau.size());
+  in.q = q;
+  in.qd = qd;
+  in.tau = tau;
   for (int k = 0; k < 10; ++k) {
     in.t = 1e-3 * k;
     ASSERT_TRUE(f.update(in));
@@ -48,12 +48,15 @@ TEST(ProprioFilterAlloc, UpdateDoesNotAllocate) {
   test::startCountingAllocations();
   for (int k = 10; k < 2010; ++k) {
     in.t = 1e-3 * k;
-    qd[k % 12] = 0.01 * (k % 7);  // changing joint rates
+    in.qd[k % 12] = 0.01 * (k % 7);  // changing joint rates
     ASSERT_TRUE(f.update(in));
     // Every output a controller reads after an update.
     sink += f.position().sum() + f.velocity().sum() + f.rotation().sum() + f.gyroBiasImu().sum() +
             f.varPosition().sum() + f.varVelocity().sum() + f.varAttitude().sum() + f.varGyroBias().sum() +
             f.legOdometry().velocity().sum() + f.contacts().leg(0).force_norm;
+    // ... and the whole estimate the sinks take.
+    const legged::LeggedEstimate& e = f.estimate();
+    sink += e.p_w_b.sum() + e.var_gyro_bias.sum() + e.legodom_v_w.sum() + e.legs[3].force_norm;
   }
   EXPECT_EQ(test::stopCountingAllocations(), 0);
   EXPECT_TRUE(std::isfinite(sink));

@@ -8,7 +8,6 @@
 #include <map>
 
 #include "proprio/datasets/io.hpp"
-#include "proprio/filter/leg_odometry.hpp"
 #include "proprio/filter/proprio_filter.hpp"
 #include "proprio/sim/simulator.hpp"
 
@@ -44,17 +43,10 @@ SimRun simulateAndFilter(sim::Terrain terrain, double duration, bool noise, std:
   // Start from the true pose (drift is then the final error).
   f.setInitialState(truth.R_w_b.front(), truth.p_w_b.front(), truth.v_w_b.front(), Vec3::Zero());
   data::SensorPlayback playback(ds);
-  data::SensorFrame fr;
+  legged::LeggedSample fr(ds.robot->numJoints());
   const int nl = ds.robot->numLegs();
   while (playback.next(fr)) {
-    FilterInput in;
-    in.t = fr.t;
-    in.gyro = fr.gyro;
-    in.acc = fr.acc;
-    new (&in.q) Eigen::Map<const Eigen::VectorXd>(fr.q.data(), fr.q.size());
-    new (&in.qd) Eigen::Map<const Eigen::VectorXd>(fr.qd.data(), fr.qd.size());
-    new (&in.tau) Eigen::Map<const Eigen::VectorXd>(fr.tau.data(), fr.tau.size());
-    if (!f.update(in)) continue;
+    if (!f.update(fr)) continue;
     r.t.push_back(fr.t);
     r.p.push_back(f.position());
     r.R.push_back(f.rotation());

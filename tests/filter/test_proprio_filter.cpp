@@ -74,13 +74,13 @@ TEST(ProprioFilter, TracksAKinematicMotionWithExactSensors) {
       tq.segment(leg.first_joint, leg.dof) = tl;
     }
     const ImuReading imu = idealImuReading(fx.mount, b.R, b.omega_b, b.domega_b, b.a, Vec3(0, 0, -kStandardGravity));
-    FilterInput in;
+    legged::LeggedSample in;
     in.t = t;
     in.gyro = imu.gyro;
     in.acc = imu.acc;
-    new (&in.q) Eigen::Map<const Eigen::VectorXd>(s.q.data(), 12);
-    new (&in.qd) Eigen::Map<const Eigen::VectorXd>(s.qd.data(), 12);
-    new (&in.tau) Eigen::Map<const Eigen::VectorXd>(tq.data(), 12);
+    in.q = s.q;
+    in.qd = s.qd;
+    in.tau = tq;
     ASSERT_TRUE(f.update(in));
     if (k > 500) {
       max_v_err = std::max(max_v_err, (f.velocity() - b.v).norm());
@@ -107,11 +107,11 @@ TEST(ProprioFilter, RejectsNonFiniteInputAndTimeGoingBackwards) {
   ProprioFilter f(fx.model, fx.mount, FilterOptions{});
   const Eigen::VectorXd q = test::nominalStance(*fx.model);
   const Eigen::VectorXd z = Eigen::VectorXd::Zero(12);
-  FilterInput in;
+  legged::LeggedSample in;
   in.acc = fx.mount.R_b_imu.transpose() * Vec3(0, 0, kStandardGravity);
-  new (&in.q) Eigen::Map<const Eigen::VectorXd>(q.data(), 12);
-  new (&in.qd) Eigen::Map<const Eigen::VectorXd>(z.data(), 12);
-  new (&in.tau) Eigen::Map<const Eigen::VectorXd>(z.data(), 12);
+  in.q = q;
+  in.qd = z;
+  in.tau = z;
   in.t = 0.0;
   EXPECT_TRUE(f.update(in));
   in.t = 0.001;
@@ -169,7 +169,7 @@ TEST(FilterOptionsYaml, ErrorsCarryLineAndColumn) {
   expectError("nlo:\n  k_p: 1\n  kp_typo: 2\n", ErrorKind::kBadValue, 3, 3, "unknown key 'filter.nlo.kp_typo'");
   expectError("contact:\n  epsilon_n: abc\n", ErrorKind::kBadValue, 2, 14, "epsilon_n");
   expectError("kf: 3\n", ErrorKind::kBadValue, 1, 5, "expected a map");
-  expectError("init:\n  attitude: magic\n", ErrorKind::kBadValue, 2, 13, "accelerometer or rpy");
+  expectError("init:\n  attitude: magic\n", ErrorKind::kBadValue, 2, 13, "expected one of accelerometer, rpy");
   expectError("nlo:\n  sigma: 0.5\n", ErrorKind::kBadOption, 1, 1, "sigma");
 }
 

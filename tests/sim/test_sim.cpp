@@ -15,7 +15,7 @@
 #include "proprio/core/imu.hpp"
 #include "proprio/core/leg_kinematics.hpp"
 #include "proprio/datasets/io.hpp"
-#include "proprio/filter/contact.hpp"
+#include "proprio/legged/contact.hpp"
 #include "sim_metrics.hpp"
 
 namespace proprio::sim {
@@ -156,7 +156,7 @@ TEST(SimPhysics, StanceFootSpeedSoftVersusRigid) {
 // ---------------------------------------------------------------------------------------------
 // 4. A force threshold at the filter's default epsilon chatters on foam, rarely on rigid ground.
 // ---------------------------------------------------------------------------------------------
-// Asserted at filter::ContactOptions{}.epsilon_fraction (0.35 of the static load per leg); the
+// Asserted at legged::ContactOptions{}.epsilon_fraction (0.35 of the static load per leg); the
 // paper-style 0.2 is printed for comparison (it lies inside the swinging leg's apparent force).
 TEST(SimPhysics, ForceThresholdChattersOnSoftOnly) {
   auto fraction = [](const SimResult& r, double fraction_of_static_load) {
@@ -171,7 +171,7 @@ TEST(SimPhysics, ForceThresholdChattersOnSoftOnly) {
     }
     return static_cast<double>(chattering) / n;
   };
-  const double eps_filter = filter::ContactOptions{}.epsilon_fraction;
+  const double eps_filter = legged::ContactOptions{}.epsilon_fraction;
   const double rigid = fraction(run(Terrain::kRigid, true), eps_filter);
   const double soft = fraction(run(Terrain::kSoft, true), eps_filter);
   std::printf("stances with more than one toggle per edge at the filter default %.2f of the static load: rigid %.1f %%, "

@@ -15,6 +15,6 @@ proprio_test(NAME test_smoother_short
 proprio_test(NAME test_smoother_sim300
   SOURCES
     test_smoother_sim300.cpp
-  DEPS proprio::smoother proprio::sim proprio::eval
+  DEPS proprio::smoother proprio::filter proprio::sim proprio::eval
   TIMEOUT 400
   LABELS slow)

@@ -1,19 +1,23 @@
-// Linear-Gaussian equivalence of the smoothing machinery (factors::marginalize,
-// factors::marginalCovariance, Ceres with SPARSE_NORMAL_CHOLESKY / SuiteSparse) on a
-// constant-velocity model with position measurements:
-//   * fixed-lag with Schur-complement marginalization of the oldest state gives the batch
-//     solution's last-state estimate and covariance (<= 1e-6);
+// Linear-Gaussian equivalence of the production smoothing machinery (smoother::WindowGraph:
+// Ceres with SPARSE_NORMAL_CHOLESKY / SuiteSparse, Schur-complement marginalization, the recursive
+// information of the newest keyframe) on a constant-velocity model with position measurements,
+// against an independent batch solve of the same measurements:
+//   * fixed-lag with marginalization of the oldest keyframe: at every step, every state in the
+//     window equals the batch solution of all measurements up to that step (<= 1e-6);
+//   * the recursive covariance of the newest keyframe equals the batch marginal (the inverse of the
+//     batch information matrix) at every step, to 1e-6 relative;
 //   * the batch last state equals the Kalman filter's final estimate and covariance (<= 1e-6);
-//   * a fixed-lag window longer than the log is the batch problem.
+//   * a WindowGraph that keeps its history (the batch smoother) restores the batch problem.
 #include <ceres/ceres.h>
 #include <gtest/gtest.h>
 
 #include <deque>
+#include <functional>
 #include <random>
 
 #include "proprio/factors/linear_factor.hpp"
 #include "proprio/factors/marginalization.hpp"
-#include "proprio/smoother/smoother.hpp"
+#include "proprio/smoother/window_graph.hpp"
 
 namespace proprio::smoother {
 namespace {
@@ -96,11 +100,16 @@ struct Estimate {
 const factors::VectorManifold kVec2(2);
 const factors::ManifoldOf kMof = [](const double*) -> const factors::TangentManifold* { return &kVec2; };
 
-// The whole log in one problem.
-Estimate batch(const LinearProblem& lp) {
+// Measurements 0..last in one problem (independent of WindowGraph): every state, and the
+// marginal covariance of the last one.
+struct BatchSolution {
+  std::vector<VectorXd> x;
+  MatrixXd P_last;
+};
+BatchSolution batchUpTo(const LinearProblem& lp, int last) {
   std::vector<std::unique_ptr<LinearGaussianFactor>> costs;
   std::vector<FactorRef> refs;
-  std::vector<VectorXd> x(static_cast<std::size_t>(lp.steps + 1), VectorXd::Zero(2));
+  std::vector<VectorXd> x(static_cast<std::size_t>(last + 1), VectorXd::Zero(2));
   std::vector<double*> blocks;
   for (auto& xi : x) blocks.push_back(xi.data());
   auto add = [&](std::unique_ptr<LinearGaussianFactor> c, std::vector<double*> b) {
@@ -108,67 +117,53 @@ Estimate batch(const LinearProblem& lp) {
     costs.push_back(std::move(c));
   };
   add(lp.prior(), {blocks[0]});
-  for (int k = 0; k <= lp.steps; ++k) {
+  for (int k = 0; k <= last; ++k) {
     if (k > 0) add(lp.motion(), {blocks[static_cast<std::size_t>(k - 1)], blocks[static_cast<std::size_t>(k)]});
     add(lp.meas(k), {blocks[static_cast<std::size_t>(k)]});
   }
   ceres::Problem p(problemOptions());
   for (const auto& r : refs) p.AddResidualBlock(const_cast<ceres::CostFunction*>(r.cost), nullptr, r.blocks);
   solve(p);
-  return {x.back(), factors::marginalCovariance(refs, blocks, blocks.back(), kMof)};
+  MatrixXd P = factors::marginalCovariance(refs, blocks, blocks.back(), kMof);
+  return {std::move(x), std::move(P)};
 }
 
-// Fixed-lag: a window of `window` states; the oldest is marginalized (Schur complement at the
-// current estimate) whenever the window is full, after each solve.
-Estimate fixedLag(const LinearProblem& lp, int window) {
-  struct F {
-    std::unique_ptr<ceres::CostFunction> cost;
-    std::vector<double*> blocks;
-    ceres::ResidualBlockId id;
-  };
-  ceres::Problem p(problemOptions());
-  std::deque<std::unique_ptr<VectorXd>> states;
-  std::vector<F> fs;
-  auto add = [&](std::unique_ptr<ceres::CostFunction> c, std::vector<double*> b) {
-    const auto id = p.AddResidualBlock(c.get(), nullptr, b);
-    fs.push_back({std::move(c), std::move(b), id});
-  };
+Estimate batch(const LinearProblem& lp) {
+  const BatchSolution b = batchUpTo(lp, lp.steps);
+  return {b.x.back(), b.P_last};
+}
+
+SolveOptions exactSolve() {
+  SolveOptions o;
+  o.max_iterations = 10;
+  o.initial_trust_region_radius = 1e16;
+  o.function_tolerance = 1e-16;
+  o.gradient_tolerance = 1e-16;
+  o.parameter_tolerance = 1e-16;
+  return o;
+}
+
+// The production fixed-lag machinery: WindowGraph with a window of `window` keyframes; each step
+// adds a keyframe (the prediction as its initial guess), its motion and measurement factors,
+// solves, marginalizes the oldest keyframes beyond the window and updates the newest keyframe's
+// recursive information. `check(k, graph)` runs after every step.
+void fixedLag(const LinearProblem& lp, int window, const std::function<void(int, const WindowGraph&)>& check) {
+  WindowGraph g(/*keep_history=*/false);
   for (int k = 0; k <= lp.steps; ++k) {
-    states.push_back(std::make_unique<VectorXd>(VectorXd::Zero(2)));
-    double* bk = states.back()->data();
-    if (k == 0) {
-      add(lp.prior(), {bk});
-    } else {
-      double* bprev = states[states.size() - 2]->data();
-      *states.back() = lp.F * *states[states.size() - 2];  // prediction as the initial guess
-      add(lp.motion(), {bprev, bk});
-    }
-    add(lp.meas(k), {bk});
-    solve(p);
-    while (static_cast<int>(states.size()) > window) {
-      double* b0 = states.front()->data();
-      std::vector<FactorRef> touching;
-      std::vector<std::size_t> idx;
-      for (std::size_t i = 0; i < fs.size(); ++i)
-        if (std::find(fs[i].blocks.begin(), fs[i].blocks.end(), b0) != fs[i].blocks.end()) {
-          touching.push_back({fs[i].cost.get(), nullptr, fs[i].blocks});
-          idx.push_back(i);
-        }
-      factors::MarginalizationResult m = factors::marginalize(touching, {b0}, kMof);
-      for (auto it = idx.rbegin(); it != idx.rend(); ++it) {
-        p.RemoveResidualBlock(fs[*it].id);
-        fs.erase(fs.begin() + static_cast<std::ptrdiff_t>(*it));
-      }
-      p.RemoveParameterBlock(b0);
-      states.pop_front();
-      if (m.prior) add(std::move(m.prior), m.kept_blocks);
-    }
+    VectorXd guess = VectorXd::Zero(2);
+    if (k > 0) guess = lp.F * Eigen::Map<const VectorXd>(g.newest(), 2);
+    double* bprev = k > 0 ? g.newest() : nullptr;
+    double* bk = g.addKeyframe(0.1 * k, &kVec2, guess.data(), /*split_state=*/false);
+    if (k == 0)
+      g.addFactor(GenericTerm{lp.prior()}, {bk});
+    else
+      g.addFactor(GenericTerm{lp.motion()}, {bprev, bk});
+    g.addFactor(GenericTerm{lp.meas(k)}, {bk});
+    g.solve(exactSolve());
+    while (static_cast<int>(g.numKeyframes()) > window) g.marginalizeOldest();
+    ASSERT_TRUE(g.updateRecursiveInformation()) << "step " << k;
+    check(k, g);
   }
-  std::vector<FactorRef> refs;
-  for (const auto& f : fs) refs.push_back({f.cost.get(), nullptr, f.blocks});
-  std::vector<double*> blocks;
-  for (const auto& s : states) blocks.push_back(s->data());
-  return {*states.back(), factors::marginalCovariance(refs, blocks, blocks.back(), kMof)};
 }
 
 Estimate kalman(const LinearProblem& lp) {
@@ -187,15 +182,30 @@ Estimate kalman(const LinearProblem& lp) {
   return {x, P};
 }
 
-TEST(LinearEquivalence, FixedLagWithMarginalizationEqualsBatch) {
+TEST(LinearEquivalence, FixedLagWithMarginalizationEqualsBatchAtEveryStep) {
   const LinearProblem lp;
-  const Estimate b = batch(lp);
+  std::vector<BatchSolution> batches;
+  for (int k = 0; k <= lp.steps; ++k) batches.push_back(batchUpTo(lp, k));
   for (int window : {2, 5, 12}) {
-    const Estimate f = fixedLag(lp, window);
-    EXPECT_LT((f.x - b.x).cwiseAbs().maxCoeff(), 1e-6) << "window " << window;
-    EXPECT_LT((f.P - b.P).cwiseAbs().maxCoeff(), 1e-6) << "window " << window;
+    double worst_x = 0.0, worst_cov = 0.0;
+    long long marginalized = 0;
+    fixedLag(lp, window, [&](int k, const WindowGraph& g) {
+      const BatchSolution& b = batches[static_cast<std::size_t>(k)];
+      // Window state i is state k - (n - 1) + i of the log.
+      const auto n = static_cast<int>(g.numKeyframes());
+      for (int i = 0; i < n; ++i) {
+        const VectorXd xi = Eigen::Map<const VectorXd>(g.keyframe(static_cast<std::size_t>(i)), 2);
+        worst_x = std::max(worst_x, (xi - b.x[static_cast<std::size_t>(k - (n - 1) + i)]).cwiseAbs().maxCoeff());
+      }
+      // The recursive covariance of the newest keyframe against the batch marginal.
+      worst_cov = std::max(worst_cov, (g.newestCovariance() - b.P_last).norm() / b.P_last.norm());
+      marginalized = g.marginalizations();
+    });
+    EXPECT_LT(worst_x, 1e-6) << "window " << window;
+    EXPECT_LT(worst_cov, 1e-6) << "window " << window;
+    EXPECT_EQ(marginalized, lp.steps + 1 - window) << "window " << window;  // it does marginalize
   }
-  EXPECT_GT(b.P(0, 0), 1e-4);  // a real covariance, not a degenerate one
+  EXPECT_GT(batches.back().P_last(0, 0), 1e-4);  // a real covariance, not a degenerate one
 }
 
 TEST(LinearEquivalence, BatchLastStateEqualsKalmanFilter) {
@@ -206,12 +216,34 @@ TEST(LinearEquivalence, BatchLastStateEqualsKalmanFilter) {
   EXPECT_LT((b.P - k.P).cwiseAbs().maxCoeff(), 1e-6);
 }
 
-TEST(LinearEquivalence, WindowLongerThanTheLogIsBatch) {
+TEST(LinearEquivalence, AGraphWithHistoryRestoresTheBatchProblem) {
+  // The batch smoother's path: a window of 3 while streaming, then every factor in one problem.
   const LinearProblem lp;
-  const Estimate b = batch(lp);
-  const Estimate f = fixedLag(lp, lp.steps + 10);
-  EXPECT_LT((f.x - b.x).cwiseAbs().maxCoeff(), 1e-9);
-  EXPECT_LT((f.P - b.P).cwiseAbs().maxCoeff(), 1e-9);
+  const BatchSolution b = batchUpTo(lp, lp.steps);
+  WindowGraph g(/*keep_history=*/true);
+  for (int k = 0; k <= lp.steps; ++k) {
+    const VectorXd guess = VectorXd::Zero(2);
+    double* bprev = k > 0 ? g.newest() : nullptr;
+    double* bk = g.addKeyframe(0.1 * k, &kVec2, guess.data(), false);
+    if (k == 0)
+      g.addFactor(GenericTerm{lp.prior()}, {bk});
+    else
+      g.addFactor(GenericTerm{lp.motion()}, {bprev, bk});
+    g.addFactor(GenericTerm{lp.meas(k)}, {bk});
+    g.solve(exactSolve());
+    while (g.numKeyframes() > 3) g.marginalizeOldest();
+  }
+  g.restoreFullProblem();
+  ASSERT_EQ(g.numKeyframes(), static_cast<std::size_t>(lp.steps + 1));
+  for (const auto& f : g.factors()) EXPECT_FALSE(f->isMarginal());
+  g.solve(exactSolve());
+  double worst = 0.0;
+  for (int k = 0; k <= lp.steps; ++k)
+    worst = std::max(worst, (Eigen::Map<const VectorXd>(g.keyframe(static_cast<std::size_t>(k)), 2) -
+                             b.x[static_cast<std::size_t>(k)])
+                                .cwiseAbs()
+                                .maxCoeff());
+  EXPECT_LT(worst, 1e-9);
 }
 
 }  // namespace

@@ -33,7 +33,10 @@ TEST(SmootherOptions, DefaultsValidateAndBadFieldsThrow) {
   o.legodom.sigma_v.z() = -1.0;
   EXPECT_THROW(o.validate(), InputError);
   o = SmootherOptions{};
-  o.contact.consistency_sigma = 0.0;
+  o.soft_contact.consistency_sigma = 0.0;
+  EXPECT_THROW(o.validate(), InputError);
+  o = SmootherOptions{};
+  o.init.velocity.x() = std::nan("");
   EXPECT_THROW(o.validate(), InputError);
 }
 
@@ -42,36 +45,39 @@ TEST(FixedLagSmoother, CausalOutputAtEverySampleAndCountsRejections) {
   SmootherOptions o;
   FactorGraphSmoother s(ds.robot, test::mountOf(ds), o);
   data::SensorPlayback pb(ds);
-  data::SensorFrame fr;
+  legged::LeggedSample in(ds.robot->numJoints());
+  legged::EstimateRecorder outputs;
+  outputs.begin(s.layout());
   std::vector<double> t_in;
   int k = 0;
-  while (pb.next(fr)) {
-    filter::FilterInput in = test::inputOf(fr);
+  while (pb.next(in)) {
     ASSERT_TRUE(s.update(in));
-    t_in.push_back(fr.t);
+    t_in.push_back(in.t);
     // The output at t depends on samples up to t only: it is final when update() returns.
-    EXPECT_EQ(s.current().t, fr.t);
+    EXPECT_EQ(s.estimate().t, in.t);
+    outputs.write(s.estimate());
     if (++k == 500) {
       EXPECT_FALSE(s.update(in));  // same time again
-      Vec3 nan_gyro = in.gyro;
-      nan_gyro.x() = std::nan("");
-      filter::FilterInput bad = in;
-      bad.gyro = nan_gyro;
-      bad.t = fr.t + 1e-4;
+      legged::LeggedSample bad = in;
+      bad.gyro.x() = std::nan("");
+      bad.t = in.t + 1e-4;
       EXPECT_FALSE(s.update(bad));
     }
   }
-  s.finish();
-  ASSERT_EQ(s.outputs().size(), t_in.size());
-  for (std::size_t i = 0; i < t_in.size(); ++i) ASSERT_EQ(s.outputs()[i].t, t_in[i]);
+  s.finish(&outputs);
+  ASSERT_EQ(outputs.size(), t_in.size());  // finish() writes nothing more for a causal smoother
+  for (std::size_t i = 0; i < t_in.size(); ++i) ASSERT_EQ(outputs.estimates()[i].t, t_in[i]);
   EXPECT_EQ(s.stats().rejected_samples, 2);
+  EXPECT_EQ(s.rejectedMeasurements(), 2);
   EXPECT_EQ(s.stats().keyframes, 61);  // 3 s at 20 Hz, plus the first
-  EXPECT_GT(s.stats().marginalizations, 30);
+  EXPECT_GT(s.graph().marginalizations(), 30);
   // Covariance is reported and positive.
-  EXPECT_GT(s.outputs().back().var.minCoeff(), 0.0);
+  const legged::LeggedEstimate& last = outputs.estimates().back();
+  for (const Vec3& v : {last.var_theta, last.var_p, last.var_v, last.var_gyro_bias, last.var_acc_bias})
+    EXPECT_GT(v.minCoeff(), 0.0);
   // A sane estimate: the robot trots in place, so it stays within centimetres of the start.
   const auto& gt = shortLog().truth;
-  const Vec3 d = (s.outputs().back().x.p_w_b - s.outputs().front().x.p_w_b) - (gt.p_w_b.back() - gt.p_w_b.front());
+  const Vec3 d = (last.p_w_b - outputs.estimates().front().p_w_b) - (gt.p_w_b.back() - gt.p_w_b.front());
   EXPECT_LT(d.norm(), 0.05);
 }
 
@@ -79,7 +85,7 @@ TEST(FixedLagSmoother, WindowLongerThanTheLogEqualsBatch) {
   const data::Dataset& ds = shortLog().dataset;
   SmootherOptions o;
   o.window_s = 100.0;                // never marginalizes
-  o.contact.soft = false;            // weights that do not depend on the estimate
+  o.soft_contact.soft = false;       // weights that do not depend on the estimate
   o.solver.max_iterations = 50;      // converge at every keyframe
   o.solver.batch_max_iterations = 50;
   o.solver.batch_reweight_passes = 0;
@@ -88,8 +94,9 @@ TEST(FixedLagSmoother, WindowLongerThanTheLogEqualsBatch) {
   const auto fl = runSmoother(ds, o);
   o.mode = Mode::kBatch;
   const auto b = runSmoother(ds, o);
-  EXPECT_EQ(fl->stats().marginalizations, 0);
-  const auto kf = fl->keyframes(), kb = b->keyframes();
+  EXPECT_EQ(fl.smoother->graph().marginalizations(), 0);
+  EXPECT_EQ(b.outputs.size(), fl.outputs.size());  // batch writes every sample at finish()
+  const auto kf = fl.smoother->keyframes(), kb = b.smoother->keyframes();
   ASSERT_GE(kb.size(), kf.size());
   double max_dp = 0.0, max_dth = 0.0, max_dv = 0.0;
   for (std::size_t i = 0; i < kf.size(); ++i) {

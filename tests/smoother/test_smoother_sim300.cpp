@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "proprio/filter/proprio_filter.hpp"
 #include "smoother_sim_utils.hpp"
 
 namespace proprio::smoother {
@@ -36,11 +37,12 @@ Results runAll(sim::Terrain terrain) {
   const sim::SimResult sim = sim::simulate(so);
   const data::Dataset& ds = sim.dataset;
   Results r;
-  r.filter = metricsOf(ds, test::runFilter(ds));
+  filter::ProprioFilter f(ds.robot, test::mountOf(ds), filter::FilterOptions{});
+  r.filter = metricsOf(ds, test::toTrajectory(test::record(f, ds), "filter"));
   SmootherOptions o;
-  r.fixed_lag = metricsOf(ds, test::toTrajectory(test::runSmoother(ds, o)->outputs(), "smoother"));
+  r.fixed_lag = metricsOf(ds, test::toTrajectory(test::runSmoother(ds, o).outputs, "smoother"));
   o.mode = Mode::kBatch;
-  r.batch = metricsOf(ds, test::toTrajectory(test::runSmoother(ds, o)->outputs(), "batch"));
+  r.batch = metricsOf(ds, test::toTrajectory(test::runSmoother(ds, o).outputs, "batch"));
   return r;
 }
 

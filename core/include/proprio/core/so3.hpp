@@ -69,6 +69,13 @@ Mat3 rotationFromRollPitchYaw(double roll, double pitch, double yaw);
 /// Yaw of R (rotation about world z), in (-π, π].
 double yawFromRotation(const Mat3& R);
 
+/// A unit vector orthogonal to the unit vector v, as close as possible to `hint`.
+Vec3 orthogonalUnit(const Vec3& v, const Vec3& hint);
+
+/// The smallest rotation Q with Q u = v for unit vectors u, v (about u x v; for antiparallel
+/// vectors a half turn about an axis orthogonal to v chosen from `hint`).
+Mat3 minimalRotationBetween(const Vec3& u, const Vec3& v, const Vec3& hint);
+
 /// Geodesic angle between two rotations, |Log(Ra^T Rb)| in rad.
 double rotationAngleBetween(const Mat3& Ra, const Mat3& Rb);
 

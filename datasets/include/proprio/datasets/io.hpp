@@ -10,6 +10,7 @@
 
 #include "proprio/core/error.hpp"
 #include "proprio/datasets/dataset.hpp"
+#include "proprio/legged/sample.hpp"
 
 namespace proprio::data {
 
@@ -99,26 +100,15 @@ struct DatasetSummary {
 
 DatasetSummary summarize(const Dataset& dataset);
 
-/// One synchronised sample for an estimator: the IMU sample k and the joint state at the same
-/// time (linear interpolation between the two joint samples around it). Vectors are views into
-/// the playback's own buffers, valid until the next call.
-struct SensorFrame {
-  double t = 0.0;
-  Vec3 gyro = Vec3::Zero();
-  Vec3 acc = Vec3::Zero();
-  Eigen::Map<const Eigen::VectorXd> q{nullptr, 0};
-  Eigen::Map<const Eigen::VectorXd> qd{nullptr, 0};
-  Eigen::Map<const Eigen::VectorXd> tau{nullptr, 0};
-};
-
-/// Replays a dataset IMU sample by IMU sample over the span where both IMU and joints exist.
-/// On a DatasetLoader's dataset it waits for the joint rows it needs (and ends early if the read
-/// of joints.csv fails).
+/// Replays a dataset IMU sample by IMU sample over the span where both IMU and joints exist: each
+/// sample is the IMU sample k and the joint state at the same time (linear interpolation between
+/// the two joint samples around it). On a DatasetLoader's dataset it waits for the joint rows it
+/// needs (and ends early if the read of joints.csv fails).
 class SensorPlayback {
  public:
   explicit SensorPlayback(const Dataset& dataset);
-  /// Fills `frame` with the next sample; false at the end.
-  bool next(SensorFrame& frame);
+  /// Fills `sample` with the next sample (sizing its joint vectors on first use); false at the end.
+  bool next(legged::LeggedSample& sample);
   std::size_t imuIndex() const { return k_; }
   std::size_t size() const;  ///< number of frames the playback yields
 
@@ -130,7 +120,6 @@ class SensorPlayback {
   std::size_t j_ = 0;      ///< joint index with t_joint[j] <= t < t_joint[j+1]
   const StreamProgress* progress_ = nullptr;  ///< joints.csv still being read, or null
   std::size_t joints_ready_ = 0;               ///< joint rows known to be final
-  Eigen::VectorXd q_, qd_, tau_;
 };
 
 }  // namespace proprio::data

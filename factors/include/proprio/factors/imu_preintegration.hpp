@@ -75,6 +75,43 @@ struct PreintegratedDeltas {
   Mat3 JRg = Mat3::Zero(), Jvg = Mat3::Zero(), Jva = Mat3::Zero(), Jpg = Mat3::Zero(), Jpa = Mat3::Zero();
 };
 
+// ----------------------------------------------------------------------------------------------
+// The bias-corrected prediction, written once (the preintegration, the IMU factor, the leg
+// factors and the smoothers' outputs all call these).
+// ----------------------------------------------------------------------------------------------
+
+/// The deltas corrected to first order for the biases b = b̄ + δb (Forster eq. 44):
+///   ΔR(b_g) = ΔR̄ Exp(φ),  φ = J^R_g δb_g,
+///   Δv(b)   = Δv̄ + J^v_g δb_g + J^v_a δb_a,   Δp(b) = Δp̄ + J^p_g δb_g + J^p_a δb_a.
+struct CorrectedDeltas {
+  Mat3 dR = Mat3::Identity();
+  Vec3 dv = Vec3::Zero();   ///< [m/s]
+  Vec3 dp = Vec3::Zero();   ///< [m]
+  Vec3 phi = Vec3::Zero();  ///< J^R_g δb_g [rad]
+};
+
+/// Their derivatives with respect to the bias change (ΔR with the right perturbation:
+/// ΔR(b_g + ε) ≈ ΔR(b_g) Exp(dR_dbg ε)), 3 x 3 each.
+struct CorrectedDeltasJacobians {
+  Mat3 dR_dbg = Mat3::Zero();  ///< Jr(φ) J^R_g
+  Mat3 dv_dbg = Mat3::Zero(), dv_dba = Mat3::Zero();  ///< J^v_g, J^v_a
+  Mat3 dp_dbg = Mat3::Zero(), dp_dba = Mat3::Zero();  ///< J^p_g, J^p_a
+};
+
+/// Only ΔR and Δv (what a velocity measurement between keyframes needs) from their parts; dp is
+/// left zero. `jac` (optional) receives dR_dbg, dv_dbg and dv_dba.
+CorrectedDeltas correctRotationVelocity(const Mat3& dR, const Vec3& dv, const Mat3& JRg, const Mat3& Jvg,
+                                        const Mat3& Jva, const Vec3& dbg, const Vec3& dba,
+                                        CorrectedDeltasJacobians* jac = nullptr);
+/// All three, from an interval's deltas, for δb_g = dbg, δb_a = dba.
+CorrectedDeltas correctDeltas(const PreintegratedDeltas& d, const Vec3& dbg, const Vec3& dba,
+                              CorrectedDeltasJacobians* jac = nullptr);
+
+/// The state at t_j from the state at t_i and corrected deltas over Δt (g_w gravity):
+///   R_j = R_i ΔR,  v_j = v_i + g_w Δt + R_i Δv,  p_j = p_i + v_i Δt + ½ g_w Δt² + R_i Δp.
+PredictedState predictState(const CorrectedDeltas& c, double dt, const Mat3& R_w_bi, const Vec3& p_w_bi,
+                            const Vec3& v_w_bi, const Vec3& g_w);
+
 /// One step of the recursion above: adds a reading (gyro, acc [IMU frame], domega_b, dt) to `d`
 /// about the linearisation bias (b_g_lin, b_a_lin). The covariance is propagated only when
 /// with_covariance is set.
@@ -128,12 +165,12 @@ class ImuPreintegration {
   const Vec3& biasAccLin() const { return ba_lin_; }
   const PreintegrationOptions& options() const { return *options_; }
 
-  /// First-order bias-corrected deltas for biases (b_g, b_a).
-  Mat3 correctedDeltaR(const Vec3& b_g) const;
-  Vec3 correctedDeltaV(const Vec3& b_g, const Vec3& b_a) const;
-  Vec3 correctedDeltaP(const Vec3& b_g, const Vec3& b_a) const;
+  /// correctDeltas for the biases (b_g, b_a) (absolute, IMU frame).
+  CorrectedDeltas corrected(const Vec3& b_g, const Vec3& b_a, CorrectedDeltasJacobians* jac = nullptr) const {
+    return correctDeltas(d_, b_g - bg_lin_, b_a - ba_lin_, jac);
+  }
 
-  /// State at t_j from the state at t_i and the biases (bias-corrected deltas).
+  /// State at t_j from the state at t_i and the biases: predictState(corrected(b_g, b_a), ...).
   PredictedState predict(const Mat3& R_w_bi, const Vec3& p_w_bi, const Vec3& v_w_bi, const Vec3& b_g,
                          const Vec3& b_a) const;
 

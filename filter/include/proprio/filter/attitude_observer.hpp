@@ -90,10 +90,6 @@ class AttitudeObserver {
   long long rejected_gravity_ = 0;
 };
 
-/// The smallest rotation Q with Q u = v for unit vectors u, v (about u x v; for antiparallel
-/// vectors a half turn about an axis orthogonal to v chosen from `hint`). Exposed for the tests.
-Mat3 minimalRotationBetween(const Vec3& u, const Vec3& v, const Vec3& hint);
-
 /// Grip's parameter projection: tau unchanged when |b| < M or b^T tau <= 0, else
 /// (I - c(b) b b^T / |b|^2) tau, c(b) = min(1, (|b|^2 - M^2) / (Mhat^2 - M^2)), Mhat = M (1 + margin).
 Vec3 biasProjection(const Vec3& b, const Vec3& tau, double M, double margin);

@@ -1,13 +1,15 @@
 // The paper's causal state estimator (Fahmi, Fink & Semini; Fink et al. 2020) as one streaming
 // class: per 1 kHz sample
-//   1. omega_m_b = R_b_imu gyro; f_b = core baseSpecificForce (lever arm removed, domega_b from a
-//      low-passed gyro difference);
+//   1. the shared IMU front end (legged/imu_front_end.hpp): omega_m_b = R_b_imu gyro, domega_b
+//      from the low-passed gyro difference, f_b at the base origin (lever arm removed);
 //   2. NLO (eq. 5, attitude_observer.hpp) and XKF (eq. 6, xkf.hpp): R_w_b, gyro bias b;
-//   3. GRF and contact (eqs. 3-4, contact.hpp) with g_b = R_w_b^T g_w and omega_b = omega_m_b - b;
-//   4. leg odometry (eq. 8, leg_odometry.hpp);
+//   3. GRF and contact (eqs. 3-4, legged/contact.hpp) with g_b = R_w_b^T g_w and omega_b = omega_m_b - b;
+//   4. leg odometry (eq. 8, legged/leg_odometry.hpp);
 //   5. LTV KF (eq. 9, ltv_kf.hpp): predict with u = R_w_b f_b + g_w, update with z = R_w_b v_b^LO
 //      when n_s > 0.
-// Frames and units as in docs/conventions.md. No heap allocation and no I/O in update().
+// Frames and units as in docs/conventions.md. No heap allocation and no I/O in update(). The
+// measurement models are proprio::legged's, shared with the smoothers; NLO, XKF and LTV KF are the
+// filter's own.
 #pragma once
 
 #include <Eigen/Core>
@@ -18,38 +20,27 @@
 #include "proprio/core/imu.hpp"
 #include "proprio/core/robot_model.hpp"
 #include "proprio/filter/attitude_observer.hpp"
-#include "proprio/filter/contact.hpp"
-#include "proprio/filter/leg_odometry.hpp"
 #include "proprio/filter/ltv_kf.hpp"
 #include "proprio/filter/xkf.hpp"
+#include "proprio/legged/contact.hpp"
+#include "proprio/legged/estimator.hpp"
+#include "proprio/legged/imu_front_end.hpp"
+#include "proprio/legged/initial_state.hpp"
+#include "proprio/legged/leg_odometry.hpp"
+#include "proprio/legged/sample.hpp"
 
 namespace proprio::filter {
 
-/// How the first sample initialises the attitude.
-enum class InitialAttitude {
-  kAccelerometer,  ///< tilt from the first specific force (smallest rotation to "up"), yaw 0
-  kRollPitchYaw,   ///< FilterOptions::init.rpy
-};
+using legged::InitialAttitude;
 
 struct FilterOptions {
   Vec3 gravity_w = Vec3(0.0, 0.0, -kStandardGravity);  ///< g_w [m/s^2]
   /// A step longer than this is propagated but counted as a time gap [s], > 0.
   double max_dt = 0.05;
 
-  struct Imu {
-    bool lever_arm = true;            ///< remove the IMU lever arm (core baseSpecificForce)
-    double domega_cutoff_hz = 30.0;   ///< low-pass of the gyro difference giving domega_b [Hz], > 0
-  } imu;
-
-  struct Init {
-    InitialAttitude attitude = InitialAttitude::kAccelerometer;
-    Vec3 rpy = Vec3::Zero();        ///< [rad], used with kRollPitchYaw
-    Vec3 gyro_bias = Vec3::Zero();  ///< initial gyro bias, IMU frame [rad/s]
-    Vec3 position = Vec3::Zero();   ///< p_w_b [m]
-    Vec3 velocity = Vec3::Zero();   ///< v_w_b [m/s]
-  } init;
-
-  ContactOptions contact;
+  legged::ImuFrontEndOptions imu;     ///< lever arm, angular-acceleration low-pass
+  legged::InitialStateOptions init;   ///< state at the first sample
+  legged::ContactOptions contact;     ///< GRF threshold of eq. (4)
 
   struct Nlo : NloOptions {
     /// Subtract the base acceleration from the differentiated leg odometry (a_b = dv_b/dt +
@@ -57,7 +48,7 @@ struct FilterOptions {
     bool remove_legodom_acceleration = false;
     double legodom_acceleration_cutoff_hz = 10.0;  ///< [Hz], > 0
     /// Second vector pair: false = none (virtual heading pairs), true = magnetometer, using
-    /// FilterInput::mag and magnetic_field_w.
+    /// LeggedSample::mag and magnetic_field_w.
     bool use_magnetometer = false;
     Vec3 magnetic_field_w = Vec3(1.0, 0.0, 0.0);  ///< reference field direction in the world (any unit)
   } nlo;
@@ -67,18 +58,6 @@ struct FilterOptions {
 
   /// Throws InputError(kBadOption) naming the field.
   void validate() const;
-};
-
-/// One synchronised sample. Vectors in the model's joint order; gyro [rad/s] and acc [m/s^2] in
-/// the IMU frame; mag (optional) in the IMU frame, any unit.
-struct FilterInput {
-  double t = 0.0;  ///< [s]
-  Vec3 gyro = Vec3::Zero();
-  Vec3 acc = Vec3::Zero();
-  Eigen::Map<const Eigen::VectorXd> q{nullptr, 0};
-  Eigen::Map<const Eigen::VectorXd> qd{nullptr, 0};
-  Eigen::Map<const Eigen::VectorXd> tau{nullptr, 0};
-  const Vec3* mag = nullptr;
 };
 
 /// Counters over the run (rejected measurements are counted, never silently dropped).
@@ -94,17 +73,27 @@ struct FilterStats {
   long long legodom_updates = 0;
 };
 
-class ProprioFilter {
+class ProprioFilter final : public legged::Estimator {
  public:
   /// Throws InputError(kBadOption) for invalid options.
   ProprioFilter(std::shared_ptr<const RobotModel> model, const ImuExtrinsics& mount, const FilterOptions& options);
 
   /// Overrides the initial state used at the first sample (e.g. from ground truth in tests).
-  /// bias in the IMU frame [rad/s].
-  void setInitialState(const Mat3& R_w_b, const Vec3& p_w_b, const Vec3& v_w_b, const Vec3& gyro_bias_imu);
+  void setInitialState(const legged::InitialState& state);
+  void setInitialState(const Mat3& R_w_b, const Vec3& p_w_b, const Vec3& v_w_b, const Vec3& gyro_bias_imu) {
+    setInitialState(legged::InitialState{R_w_b, p_w_b, v_w_b, gyro_bias_imu});
+  }
 
   /// Processes one sample; false when it was rejected (non-finite or time not increasing).
-  bool update(const FilterInput& in);
+  bool update(const legged::LeggedSample& in) override;
+
+  // legged::Estimator
+  legged::EstimateLayout layout() const override;
+  /// The state, covariance diagonals, contacts and leg odometry at the last accepted sample
+  /// (assembled on demand from the components below).
+  const legged::LeggedEstimate& estimate() const override;
+  legged::EstimatorStatistics statistics() const override;
+  long long rejectedMeasurements() const override;
 
   bool initialized() const { return initialized_; }
   double time() const { return t_; }
@@ -125,8 +114,8 @@ class ProprioFilter {
   Vec3 varAttitude() const;
   Vec3 varGyroBias() const;
 
-  const ContactDetector& contacts() const { return contact_; }
-  const LegOdometry& legOdometry() const { return legodom_; }
+  const legged::ContactDetector& contacts() const { return contact_; }
+  const legged::LegOdometry& legOdometry() const { return legodom_; }
   const AttitudeObserver& nlo() const { return nlo_; }
   const AttitudeXkf& xkf() const { return xkf_; }
   const LtvKalmanFilter& kf() const { return kf_; }
@@ -135,17 +124,18 @@ class ProprioFilter {
   const RobotModel& model() const { return *model_; }
 
  private:
-  void initialize(const FilterInput& in, const Vec3& omega_m_b);
-  void legStage(const FilterInput& in, double t);
+  void initialize(const legged::LeggedSample& in);
+  void legStage(const legged::LeggedSample& in);
 
   std::shared_ptr<const RobotModel> model_;
   ImuExtrinsics mount_;
   FilterOptions options_;
   Vec3 up_w_;
   double g_;
-  LegKinematicsCache kin_;
-  ContactDetector contact_;
-  LegOdometry legodom_;
+  legged::ImuFrontEnd imu_;
+  legged::LegKinematicsCache kin_;
+  legged::ContactDetector contact_;
+  legged::LegOdometry legodom_;
   AttitudeObserver nlo_;
   AttitudeXkf xkf_;
   LtvKalmanFilter kf_;
@@ -153,18 +143,18 @@ class ProprioFilter {
 
   bool initialized_ = false;
   bool has_initial_state_ = false;
-  Mat3 init_R_ = Mat3::Identity();
+  legged::InitialState initial_state_;
   double t_ = 0.0;
   Mat3 R_w_b_ = Mat3::Identity();
   Vec3 bias_b_ = Vec3::Zero();
-  Vec3 omega_m_prev_ = Vec3::Zero();
   Vec3 omega_b_ = Vec3::Zero();
-  Vec3 domega_b_ = Vec3::Zero();
   Vec3 f_b_ = Vec3::Zero();
   Vec3 v_lo_prev_ = Vec3::Zero();
   bool v_lo_prev_valid_ = false;
   Vec3 a_lo_b_ = Vec3::Zero();  ///< low-passed base acceleration from leg odometry [m/s^2]
   FilterStats stats_;
+  mutable legged::LeggedEstimate estimate_;
+  mutable std::vector<legged::LegEstimate> leg_estimates_;
 };
 
 }  // namespace proprio::filter

@@ -14,9 +14,9 @@
 
 #include "proprio/core/leg_kinematics.hpp"
 #include "proprio/core/robot_model.hpp"
-#include "proprio/filter/leg_kinematics_cache.hpp"
+#include "proprio/legged/leg_kinematics_cache.hpp"
 
-namespace proprio::filter {
+namespace proprio::legged {
 
 struct ContactOptions {
   /// epsilon as a fraction of the static load per leg, m g / n_legs (m = the model's total mass,
@@ -75,4 +75,4 @@ class ContactDetector {
 /// Resolved contact threshold [N]: epsilon_n if > 0, else epsilon_fraction m g / n_legs.
 double contactThreshold(const ContactOptions& options, const RobotModel& model, double g);
 
-}  // namespace proprio::filter
+}  // namespace proprio::legged

@@ -1,8 +1,8 @@
-#include "proprio/filter/leg_kinematics_cache.hpp"
+#include "proprio/legged/leg_kinematics_cache.hpp"
 
-#include "proprio/filter/leg_odometry.hpp"
+#include "proprio/legged/leg_odometry.hpp"
 
-namespace proprio::filter {
+namespace proprio::legged {
 
 LegKinematicsCache::LegKinematicsCache(const RobotModel& model)
     : model_(&model),
@@ -79,4 +79,4 @@ void LegKinematicsCache::updateBaseVelocities(const LegVectorRef& qd, const Vec3
   }
 }
 
-}  // namespace proprio::filter
+}  // namespace proprio::legged

@@ -1,6 +1,6 @@
-#include "proprio/filter/leg_odometry.hpp"
+#include "proprio/legged/leg_odometry.hpp"
 
-namespace proprio::filter {
+namespace proprio::legged {
 
 Vec3 legBaseVelocity(const Leg& leg, const LegVectorRef& q_leg, const LegVectorRef& qd_leg, const Vec3& omega_b,
                      LegWorkspace& ws, LegVelocityJacobians* jacobians, Vec3* p_b_foot_out) {
@@ -57,4 +57,4 @@ bool LegOdometry::update(const LegVectorRef& q, const LegVectorRef& qd, const Ve
   return n > 0;
 }
 
-}  // namespace proprio::filter
+}  // namespace proprio::legged

@@ -1,11 +1,11 @@
-#include "proprio/filter/contact.hpp"
+#include "proprio/legged/contact.hpp"
 
 #include <cmath>
 #include <string>
 
 #include "proprio/core/error.hpp"
 
-namespace proprio::filter {
+namespace proprio::legged {
 
 namespace {
 void require(bool ok, const std::string& message) {
@@ -76,4 +76,4 @@ void ContactDetector::update(double t, const LegVectorRef& q, const LegVectorRef
   started_ = true;
 }
 
-}  // namespace proprio::filter
+}  // namespace proprio::legged

@@ -1,4 +1,4 @@
-// Kinematically generated motions for the filter tests: a base moving on an analytic trajectory
+// Kinematically generated motions for the estimator tests (legged, filter): a base moving on an analytic trajectory
 // with chosen feet fixed in the world, joint angles from Newton inverse kinematics, joint rates by
 // central differences of the IK solution (independent of the leg-odometry formula), and ideal IMU
 // readings from core's idealImuReading.

@@ -18,9 +18,9 @@
 
 #include "proprio/core/leg_kinematics.hpp"
 #include "proprio/core/robot_model.hpp"
-#include "proprio/filter/leg_kinematics_cache.hpp"
+#include "proprio/legged/leg_kinematics_cache.hpp"
 
-namespace proprio::filter {
+namespace proprio::legged {
 
 using LegVelocityJacobianQ = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxLegDof>;
 
@@ -81,4 +81,4 @@ class LegOdometry {
   LegKinematicsCache own_kin_;
 };
 
-}  // namespace proprio::filter
+}  // namespace proprio::legged

@@ -6,9 +6,9 @@
 
 #include "kinematic_motion.hpp"
 #include "proprio/core/error.hpp"
-#include "proprio/filter/contact.hpp"
+#include "proprio/legged/contact.hpp"
 
-namespace proprio::filter {
+namespace proprio::legged {
 namespace {
 
 struct GrfCase {
@@ -148,4 +148,4 @@ TEST(Contact, OptionsAreValidated) {
 }
 
 }  // namespace
-}  // namespace proprio::filter
+}  // namespace proprio::legged

@@ -12,7 +12,7 @@
 #include "proprio/core/leg_kinematics.hpp"
 #include "proprio/core/robot_model.hpp"
 
-namespace proprio::filter {
+namespace proprio::legged {
 
 class LegKinematicsCache {
  public:
@@ -62,4 +62,4 @@ class LegKinematicsCache {
   std::vector<LegWorkspace> ws_;  ///< general legs: forward-kinematics workspaces
 };
 
-}  // namespace proprio::filter
+}  // namespace proprio::legged

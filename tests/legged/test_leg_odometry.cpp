@@ -6,9 +6,9 @@
 #include <random>
 
 #include "kinematic_motion.hpp"
-#include "proprio/filter/leg_odometry.hpp"
+#include "proprio/legged/leg_odometry.hpp"
 
-namespace proprio::filter {
+namespace proprio::legged {
 namespace {
 
 using test::BasePose;
@@ -148,4 +148,4 @@ TEST(LegOdometry, AnalyticJacobiansMatchCentralDifferences) {
 }
 
 }  // namespace
-}  // namespace proprio::filter
+}  // namespace proprio::legged

@@ -1,0 +1,24 @@
+// The configuration keys of the shared measurement models (core/option_schema.hpp), used by every
+// estimator's schema so that each model's options have one spelling and one documentation.
+#pragma once
+
+#include <vector>
+
+#include "proprio/core/option_schema.hpp"
+#include "proprio/legged/contact.hpp"
+#include "proprio/legged/imu_front_end.hpp"
+#include "proprio/legged/initial_state.hpp"
+#include "proprio/legged/soft_contact.hpp"
+
+namespace proprio::legged {
+
+/// lever_arm, domega_cutoff_hz.
+std::vector<config::OptionEntry> imuFrontEndSchema(ImuFrontEndOptions& o);
+/// epsilon_fraction, epsilon_n, hysteresis_n, min_dwell_s.
+std::vector<config::OptionEntry> contactSchema(ContactOptions& o);
+/// soft, force_scale, use_consistency, consistency_sigma.
+std::vector<config::OptionEntry> softContactSchema(SoftContactOptions& o);
+/// attitude, rpy, gyro_bias, position, velocity.
+std::vector<config::OptionEntry> initialStateSchema(InitialStateOptions& o);
+
+}  // namespace proprio::legged

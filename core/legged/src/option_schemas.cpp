@@ -1,0 +1,38 @@
+#include "proprio/legged/option_schemas.hpp"
+
+namespace proprio::legged {
+
+using config::field;
+
+std::vector<config::OptionEntry> imuFrontEndSchema(ImuFrontEndOptions& o) {
+  return {field("lever_arm", &o.lever_arm, "remove the IMU lever arm from the accelerometer"),
+          field("domega_cutoff_hz", &o.domega_cutoff_hz,
+                "[Hz] low-pass of the gyro difference giving the angular acceleration")};
+}
+
+std::vector<config::OptionEntry> contactSchema(ContactOptions& o) {
+  return {field("epsilon_fraction", &o.epsilon_fraction,
+                "[-] GRF threshold as a fraction of the static load per leg m g / n_legs"),
+          field("epsilon_n", &o.epsilon_n, "[N] absolute threshold; > 0 overrides epsilon_fraction"),
+          field("hysteresis_n", &o.hysteresis_n, "[N] hysteresis band (0 = off, the paper)"),
+          field("min_dwell_s", &o.min_dwell_s, "[s] minimum contact-state duration (0 = off)")};
+}
+
+std::vector<config::OptionEntry> softContactSchema(SoftContactOptions& o) {
+  return {field("soft", &o.soft, "soft-contact weights (false: the binary threshold)"),
+          field("force_scale", &o.force_scale, "[N] width of the GRF logistic about the threshold"),
+          field("use_consistency", &o.use_consistency, "weight by the consistency with the IMU prediction"),
+          field("consistency_sigma", &o.consistency_sigma, "[m/s] width of that consistency term")};
+}
+
+std::vector<config::OptionEntry> initialStateSchema(InitialStateOptions& o) {
+  return {config::choice("attitude", &o.attitude,
+                         {{"accelerometer", InitialAttitude::kAccelerometer}, {"rpy", InitialAttitude::kRollPitchYaw}},
+                         "tilt from the first accelerometer sample with yaw 0, or rpy"),
+          field("rpy", &o.rpy, "[rad] roll, pitch, yaw when attitude = rpy"),
+          field("gyro_bias", &o.gyro_bias, "[rad/s] initial gyro bias, IMU frame"),
+          field("position", &o.position, "[m] p_w_b"),
+          field("velocity", &o.velocity, "[m/s] v_w_b")};
+}
+
+}  // namespace proprio::legged

@@ -1,0 +1,52 @@
+// The measurements between the newest keyframe i and the next one j, accumulated sample by sample
+// until j is created: the IMU readings, preintegrated about the biases of i
+// (factors/imu_preintegration.hpp), and every leg-odometry sample of the interval with its
+// contact weight (factors/leg_odometry_factor.hpp, predicted from i through the preintegration up
+// to the sample). close() hands both over as factor terms for the window graph.
+#pragma once
+
+#include <memory>
+#include <optional>
+
+#include "proprio/factors/imu_preintegration.hpp"
+#include "proprio/factors/leg_odometry_factor.hpp"
+#include "proprio/factors/state_manifold.hpp"
+#include "proprio/smoother/window_graph.hpp"
+
+namespace proprio::smoother {
+
+class IntervalAccumulator {
+ public:
+  /// `preintegration` must outlive the accumulator and the factors it hands over.
+  IntervalAccumulator(const factors::PreintegrationOptions* preintegration,
+                      const factors::LegOdometryFactorOptions& legodom);
+
+  /// Starts an interval at keyframe state x_i (its biases are the linearisation point);
+  /// `expected_samples` reserves room so that no sample allocates.
+  void start(const factors::NavBiasState& x_i, std::size_t expected_samples);
+  /// One IMU reading held over dt [s] (IMU frame; domega_b the base angular acceleration).
+  void integrate(const Vec3& gyro, const Vec3& acc, const Vec3& domega_b, double dt);
+  /// A leg-odometry sample at the interval's current end: v_b [m/s] base frame, weight W in
+  /// [0, 1] and the part of W that does not depend on the estimate (kept by re-weighting).
+  void addLegSample(const Vec3& v_b, double weight, double base_weight);
+
+  /// The state at the interval's current end predicted from x_i (biases held).
+  factors::NavBiasState predict(const factors::NavBiasState& x_i) const;
+  std::size_t numReadings() const { return pre_ ? pre_->numReadings() : 0; }
+  std::size_t numLegSamples() const { return leg_ ? leg_->numSamples() : 0; }
+
+  struct Terms {
+    ImuTerm imu;                         ///< between i and j
+    std::optional<LegVelocityTerm> leg;  ///< on i, when the interval has leg samples
+  };
+  /// Hands over the interval's factors (the accumulator is empty afterwards).
+  Terms close();
+
+ private:
+  const factors::PreintegrationOptions* pre_options_;
+  factors::LegOdometryFactorOptions legodom_;
+  std::unique_ptr<factors::ImuPreintegration> pre_;
+  std::unique_ptr<factors::LegVelocityFactor> leg_;
+};
+
+}  // namespace proprio::smoother
