@@ -2,7 +2,10 @@
 // samples, and a fixed-lag window longer than the log reproducing the batch solution.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "proprio/core/error.hpp"
+#include "proprio/core/option_schema.hpp"
 #include "smoother_sim_utils.hpp"
 
 namespace proprio::smoother {
@@ -108,6 +111,55 @@ TEST(FixedLagSmoother, WindowLongerThanTheLogEqualsBatch) {
   EXPECT_LT(max_dp, 1e-6);
   EXPECT_LT(max_dv, 1e-6);
   EXPECT_LT(max_dth, 1e-6);
+}
+
+}  // namespace
+}  // namespace proprio::smoother
+
+namespace proprio::smoother {
+namespace {
+
+TEST(SmootherOptionsYaml, EveryKeyRoundTripsAndBadKeysCarryTheirPosition) {
+  SmootherOptions o;
+  const std::string defaults = smootherOptionsToYaml(o);
+  // Every field has a documented key, including the shared models' (gravity, contact, init).
+  const std::vector<std::string> keys = config::optionKeys(smootherOptionsSchema(o));
+  for (const char* k : {"gravity_w", "imu.lever_arm", "imu.domega_cutoff_hz", "contact.epsilon_fraction",
+                        "contact.hysteresis_n", "contact.consistency_sigma", "init.attitude", "init.rpy",
+                        "init.gyro_bias", "legodom.loss", "solver.batch_reweight_passes"})
+    EXPECT_NE(std::find(keys.begin(), keys.end(), k), keys.end()) << k;
+  EXPECT_EQ(std::count(defaults.begin(), defaults.end(), '#'), static_cast<long>(keys.size()) + 6);  // + 6 sections
+  // Changed values survive print -> read -> print, bit for bit.
+  o.keyframe_rate_hz = 25.0;
+  o.gravity_w = Vec3(0.1, 0.0, -9.7);
+  o.init.attitude = legged::InitialAttitude::kRollPitchYaw;
+  o.init.rpy = Vec3(0.1, -0.2, 1.0 / 3.0);
+  o.legodom.loss = factors::RobustLoss::kHuber;
+  o.contact.epsilon_n = 80.5;
+  o.soft_contact.soft = false;
+  o.solver.max_iterations = 3;
+  const std::string text = smootherOptionsToYaml(o);
+  const SmootherOptions back = smootherOptionsFromYaml(YAML::Load(text), "s.yaml", Mode::kFixedLag);
+  EXPECT_EQ(smootherOptionsToYaml(back), text);
+  EXPECT_EQ(back.init.rpy.z(), 1.0 / 3.0);
+  EXPECT_EQ(back.legodom.loss, factors::RobustLoss::kHuber);
+  EXPECT_EQ(smootherOptionsToYaml(smootherOptionsFromYaml(YAML::Node(), "x", Mode::kBatch)), defaults);
+  const auto expectError = [](const std::string& yaml, ErrorKind kind, int line, int column, const std::string& what) {
+    try {
+      smootherOptionsFromYaml(YAML::Load(yaml), "s.yaml", Mode::kFixedLag);
+      ADD_FAILURE() << "no error for: " << yaml;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.kind(), kind) << e.what();
+      EXPECT_EQ(e.file(), "s.yaml");
+      EXPECT_EQ(e.line(), line) << e.what();
+      EXPECT_EQ(e.column(), column) << e.what();
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  expectError("solver:\n  max_iteration: 2\n", ErrorKind::kBadValue, 2, 3, "unknown key 'smoother.solver.max_iteration'");
+  expectError("legodom:\n  loss: tukey\n", ErrorKind::kBadValue, 2, 9, "expected one of none, huber, cauchy");
+  expectError("contact:\n  epsilon_fraction: -1\n", ErrorKind::kBadOption, 1, 1, "epsilon_fraction");
+  expectError("gravity_w: [0, 0]\n", ErrorKind::kBadValue, 1, 12, "expected a list of 3 numbers");
 }
 
 }  // namespace
