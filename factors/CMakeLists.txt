@@ -11,4 +11,5 @@ proprio_library(NAME factors
     src/split_state.cpp
     src/marginalization.cpp
     src/linear_factor.cpp
-  DEPS proprio::core Ceres::ceres)
+    src/terrain_factors.cpp
+  DEPS proprio::legged Ceres::ceres)

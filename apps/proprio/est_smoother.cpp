@@ -14,10 +14,21 @@ namespace {
 
 using smoother::Mode;
 
-EstimatorOutput runSmoother(Mode mode, const data::Dataset& ds, const YAML::Node& section, const std::string& file,
-                            nlohmann::json& used_config, const std::function<void(double)>& progress,
-                            OutputChannel* channel) {
-  const smoother::SmootherOptions options = smoother::smootherOptionsFromYaml(section, file, mode);
+smoother::SmootherOptions defaultsFor(Mode mode, bool terrain) {
+  smoother::SmootherOptions o;
+  o.mode = mode;
+  o.terrain.enabled = terrain;
+  // The terrain-aware smoothers keyframe at 10 Hz: the contact points tie the states together
+  // well enough, and the stance variables make each keyframe's solve dearer (docs/terrain.md).
+  if (terrain) o.keyframe_rate_hz = 10.0;
+  return o;
+}
+
+EstimatorOutput runSmoother(Mode mode, bool terrain, const data::Dataset& ds, const YAML::Node& section,
+                            const std::string& file, nlohmann::json& used_config,
+                            const std::function<void(double)>& progress, OutputChannel* channel) {
+  const smoother::SmootherOptions options =
+      smoother::smootherOptionsFromYaml(section, file, defaultsFor(mode, terrain));
   used_config = yamlToJson(YAML::Load(smoother::smootherOptionsToYaml(options)));
   ImuExtrinsics mount;
   mount.R_b_imu = ds.meta.R_b_imu;
@@ -26,27 +37,27 @@ EstimatorOutput runSmoother(Mode mode, const data::Dataset& ds, const YAML::Node
   return runOverDataset(s, ds, progress, channel);
 }
 
-std::string defaultsOf(Mode mode) {
-  smoother::SmootherOptions o;
-  o.mode = mode;
-  return smoother::smootherOptionsToYaml(o);
-}
+std::string defaultsOf(Mode mode, bool terrain) { return smoother::smootherOptionsToYaml(defaultsFor(mode, terrain)); }
 
-PROPRIO_ESTIMATOR({"smoother",
-                   "Fixed-lag factor-graph smoother (Ceres): IMU preintegration + soft-contact leg-odometry factors, "
-                   "marginalization",
-                   20, [] { return defaultsOf(Mode::kFixedLag); },
-                   [](const data::Dataset& ds, const YAML::Node& section, const std::string& file, nlohmann::json& used,
-                      const std::function<void(double)>& progress, OutputChannel* channel) {
-                     return runSmoother(Mode::kFixedLag, ds, section, file, used, progress, channel);
-                   }});
+#define PROPRIO_SMOOTHER(NAME, DESCRIPTION, ORDER, MODE, TERRAIN)                                                  \
+  PROPRIO_ESTIMATOR({NAME, DESCRIPTION, ORDER, [] { return defaultsOf(MODE, TERRAIN); },                          \
+                     [](const data::Dataset& ds, const YAML::Node& section, const std::string& file,             \
+                        nlohmann::json& used, const std::function<void(double)>& progress, OutputChannel* channel) { \
+                       return runSmoother(MODE, TERRAIN, ds, section, file, used, progress, channel);             \
+                     }})
 
-PROPRIO_ESTIMATOR({"batch", "Batch factor-graph smoother (Ceres, SuiteSparse): the whole log in one problem", 30,
-                   [] { return defaultsOf(Mode::kBatch); },
-                   [](const data::Dataset& ds, const YAML::Node& section, const std::string& file, nlohmann::json& used,
-                      const std::function<void(double)>& progress, OutputChannel* channel) {
-                     return runSmoother(Mode::kBatch, ds, section, file, used, progress, channel);
-                   }});
+PROPRIO_SMOOTHER("smoother",
+                 "Fixed-lag factor-graph smoother (Ceres): IMU preintegration + soft-contact leg-odometry factors, "
+                 "marginalization",
+                 20, Mode::kFixedLag, false);
+PROPRIO_SMOOTHER("batch", "Batch factor-graph smoother (Ceres, SuiteSparse): the whole log in one problem", 30,
+                 Mode::kBatch, false);
+PROPRIO_SMOOTHER("smoother_terrain",
+                 "Terrain-aware fixed-lag smoother: footholds, compliance law, terrain height continuity "
+                 "(docs/terrain.md)",
+                 25, Mode::kFixedLag, true);
+PROPRIO_SMOOTHER("batch_terrain", "Terrain-aware batch smoother: the whole log, footholds linked across it", 35,
+                 Mode::kBatch, true);
 
 }  // namespace
 

@@ -10,4 +10,7 @@ proprio_library(NAME legged
     src/soft_contact.cpp
     src/leg_odometry.cpp
     src/option_schemas.cpp
+    src/compliance.cpp
+    src/terrain_map.cpp
+    src/stance.cpp
   DEPS proprio::core)

@@ -23,6 +23,19 @@ void IntervalAccumulator::addLegSample(const Vec3& v_b, double weight, double ba
   leg_->addSample(pre_->deltaTime(), pre_->deltas(), v_b, weight, base_weight);
 }
 
+void IntervalAccumulator::addFootholdSample(long long stance_id,
+                                            const std::shared_ptr<const factors::StanceSinkage>& sinkage,
+                                            const factors::FootholdFactorOptions& options, const Vec3& p_b_foot,
+                                            std::size_t force_index) {
+  auto& f = footholds_[stance_id];
+  if (!f) {
+    f = std::make_unique<factors::FootholdFactor>(options, sinkage, pre_options_->g_w, pre_->biasGyroLin(),
+                                                  pre_->biasAccLin());
+    f->reserve(16);
+  }
+  f->addSample(pre_->deltaTime(), pre_->deltas(), p_b_foot, force_index);
+}
+
 factors::NavBiasState IntervalAccumulator::predict(const factors::NavBiasState& x_i) const {
   const factors::PredictedState p = pre_->predict(x_i.R_w_b, x_i.p_w_b, x_i.v_w_b, x_i.b_g, x_i.b_a);
   factors::NavBiasState out = x_i;
@@ -39,6 +52,11 @@ IntervalAccumulator::Terms IntervalAccumulator::close() {
   t.imu.preintegration = std::move(pre_);
   if (leg_->numSamples() > 0) t.leg = LegVelocityTerm{std::move(leg_)};
   leg_.reset();
+  for (auto& [id, f] : footholds_) {
+    f->finalize();
+    t.footholds.emplace_back(id, FootholdTerm{std::move(f)});
+  }
+  footholds_.clear();
   return t;
 }
 

@@ -37,6 +37,17 @@ void SmootherOptions::validate() const {
   positive(prior.velocity_sigma, "prior.velocity_sigma");
   positive(prior.gyro_bias_sigma, "prior.gyro_bias_sigma");
   positive(prior.acc_bias_sigma, "prior.acc_bias_sigma");
+  terrain.compliance.validate();
+  positive(terrain.sample_rate_hz, "terrain.sample_rate_hz");
+  terrain.foothold.validate();
+  positive(terrain.walk_sigma_log_k, "terrain.walk_sigma_log_k");
+  positive(terrain.walk_sigma_log_c, "terrain.walk_sigma_log_c");
+  positive(terrain.walk_loss_scale, "terrain.walk_loss_scale");
+  positive(terrain.prior_stiffness, "terrain.prior_stiffness");
+  positive(terrain.prior_damping, "terrain.prior_damping");
+  positive(terrain.prior_sigma_log, "terrain.prior_sigma_log");
+  terrain.height.validate();
+  terrain.stance.validate();
   if (solver.max_iterations < 1) bad("solver.max_iterations must be >= 1");
   if (solver.batch_max_iterations < 1) bad("solver.batch_max_iterations must be >= 1");
   if (solver.batch_reweight_passes < 0) bad("solver.batch_reweight_passes must be >= 0");
@@ -75,6 +86,29 @@ std::vector<config::OptionEntry> smootherOptionsSchema(SmootherOptions& o) {
                field("loss_scale", &o.legodom.loss_scale, "[sigma] scale of the robust loss")}),
       section("contact", "GRF threshold (eq. 4, as the filter's) and soft-contact weights", std::move(contact)),
       section("init", "state at the first sample", legged::initialStateSchema(o.init)),
+      section("terrain", "terrain-aware estimation: footholds, compliance, height continuity (docs/terrain.md)",
+              legged::terrainSchema(o.terrain.enabled, o.terrain.compliance, o.terrain.height, o.terrain.stance,
+                                    {field("sample_rate_hz", &o.terrain.sample_rate_hz,
+                                           "[Hz] contact-point samples per second and foot"),
+                                     field("foothold_sigma_m", &o.terrain.foothold.sigma_m,
+                                           "[m] per-sample contact-point noise, each axis"),
+                                     config::choice("foothold_loss", &o.terrain.foothold.loss,
+                                                    {{"none", factors::RobustLoss::kNone},
+                                                     {"huber", factors::RobustLoss::kHuber},
+                                                     {"cauchy", factors::RobustLoss::kCauchy}},
+                                                    "robust loss per contact-point sample"),
+                                     field("foothold_loss_scale", &o.terrain.foothold.loss_scale, "[sigma]"),
+                                     field("walk_sigma_log_k", &o.terrain.walk_sigma_log_k,
+                                           "[-] random walk of log k from stance to stance"),
+                                     field("walk_sigma_log_c", &o.terrain.walk_sigma_log_c, "[-] of log c"),
+                                     field("walk_loss_scale", &o.terrain.walk_loss_scale,
+                                           "[sigma] Cauchy scale of the walk (terrain changes)"),
+                                     field("prior_stiffness", &o.terrain.prior_stiffness,
+                                           "[N/m^n] k of the first stance's prior"),
+                                     field("prior_damping", &o.terrain.prior_damping,
+                                           "[N s/m^(n+1)] c of the first stance's prior"),
+                                     field("prior_sigma_log", &o.terrain.prior_sigma_log,
+                                           "[-] sigma of log k and log c in that prior")})),
       section("prior", "prior on the first keyframe (gauge and initial uncertainty)",
               {field("roll_pitch_sigma", &o.prior.roll_pitch_sigma, "[rad]"),
                field("yaw_sigma", &o.prior.yaw_sigma, "[rad]"),
@@ -92,10 +126,10 @@ std::vector<config::OptionEntry> smootherOptionsSchema(SmootherOptions& o) {
   };
 }
 
-SmootherOptions smootherOptionsFromYaml(const YAML::Node& section, const std::string& file, Mode mode) {
-  SmootherOptions o;
-  o.mode = mode;
-  const std::string name = mode == Mode::kBatch ? "batch" : "smoother";
+SmootherOptions smootherOptionsFromYaml(const YAML::Node& section, const std::string& file, SmootherOptions base) {
+  SmootherOptions o = std::move(base);
+  std::string name = o.mode == Mode::kBatch ? "batch" : "smoother";
+  if (o.terrain.enabled) name += "_terrain";
   config::readOptions(smootherOptionsSchema(o), section, file, name);
   try {
     o.validate();

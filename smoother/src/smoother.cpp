@@ -42,11 +42,17 @@ FactorGraphSmoother::FactorGraphSmoother(std::shared_ptr<const RobotModel> model
       kin_(*model_),
       contact_(*model_, options_.contact, options_.gravity_w.norm()),
       graph_(options_.mode == Mode::kBatch),
-      interval_(&pre_options_, options_.legodom) {
+      interval_(&pre_options_, options_.legodom),
+      tracker_(model_->numLegs(), options_.terrain.stance) {
   const auto nl = static_cast<std::size_t>(model_->numLegs());
   v_leg_.resize(nl);
   w_leg_.resize(nl);
   legs_.resize(nl);
+  open_stance_.assign(nl, -1);
+  contact_flags_ = std::make_unique<bool[]>(nl);
+  last_stance_.assign(nl, -1);
+  last_value_.resize(nl);
+  last_force_t_.assign(nl, 0.0);
   estimate_.legs = legs_;
   per_interval_ = static_cast<std::size_t>(std::ceil(1000.0 / options_.keyframe_rate_hz)) + 8;
   for (auto& v : newest_var_) v.setZero();
@@ -65,6 +71,7 @@ legged::EstimateLayout FactorGraphSmoother::layout() const {
   l.covariance = options_.mode == Mode::kFixedLag && options_.solver.covariance;
   l.acc_bias_covariance = l.covariance;
   l.contact_weights = true;
+  l.terrain = options_.terrain.enabled;
   return l;
 }
 
@@ -142,18 +149,32 @@ void FactorGraphSmoother::closeInterval(double t) {
   IntervalAccumulator::Terms terms = interval_.close();
   graph_.addFactor(std::move(terms.imu), {bi, bj});
   if (terms.leg) graph_.addFactor(std::move(*terms.leg), {bi});
+  for (auto& [id, term] : terms.footholds) {
+    Stance* st = findStance(id);
+    if (st == nullptr || st->block == nullptr) continue;  // cannot happen: a stance stays while it has samples
+    stats_.foothold_samples += static_cast<long long>(term.factor->numSamples());
+    graph_.addFactor(std::move(term), {bi, st->block});
+    graph_.setAnchor(st->block, bi);  // marginalized with the last keyframe it is tied to
+  }
 
   // Both modes run the causal fixed-lag smoother while streaming (batch: for the per-sample contact
   // model and the initial guesses; its factors are kept for the final solve).
   refreshPreintegrations();
   solve(options_.solver.max_iterations);
-  const double span = options_.window_s + 0.5 / options_.keyframe_rate_hz;
-  while (graph_.numKeyframes() > 2 && graph_.keyframeTime(graph_.numKeyframes() - 1) - graph_.keyframeTime(0) > span)
-    graph_.marginalizeOldest();
+  // The recursive information before the marginalization: the step's factors are all still there.
   if (options_.solver.covariance && graph_.updateRecursiveInformation()) {
     const Eigen::VectorXd d = graph_.newestCovariance().diagonal();
     for (int k = 0; k < 5; ++k) newest_var_[k] = d.segment<3>(3 * k);
+    for (auto& st : stances_) {
+      if (st->block == nullptr || st->retired) continue;
+      const Eigen::MatrixXd C = graph_.frontierCovariance(st->block);
+      if (C.size() > 0) st->var_fz = C(2, 2);
+    }
   }
+  const double span = options_.window_s + 0.5 / options_.keyframe_rate_hz;
+  while (graph_.numKeyframes() > 2 && graph_.keyframeTime(graph_.numKeyframes() - 1) - graph_.keyframeTime(0) > span)
+    graph_.marginalizeOldest();
+  if (options_.terrain.enabled) retireStances();
   startInterval();
 }
 
@@ -185,7 +206,9 @@ void FactorGraphSmoother::contactStage(const legged::LeggedSample& in, const Nav
   // Batch re-weights from the solution, so it keeps samples whose force part alone is usable.
   const bool keep = options_.mode == Mode::kBatch ? max_force_weight >= options_.min_sample_weight && max_force_weight > 0.0
                                                   : comb.weight >= options_.min_sample_weight && comb.weight > 0.0;
-  if (keep) {
+  if (options_.terrain.enabled) {
+    // Terrain-aware: the contact points replace the leg-velocity factors (terrainStage).
+  } else if (keep) {
     interval_.addLegSample(comb.v_b, comb.weight, max_force_weight);
     ++stats_.legodom_samples;
   } else {
@@ -218,6 +241,7 @@ bool FactorGraphSmoother::update(const legged::LeggedSample& in) {
 
   const NavBiasState est = interval_.predict(newestState());
   contactStage(in, est);
+  if (options_.terrain.enabled) terrainStage(in, est);
   estimate_.t = in.t;
   estimate_.R_w_b = est.R_w_b;
   estimate_.p_w_b = est.p_w_b;
@@ -311,10 +335,33 @@ void FactorGraphSmoother::finish(legged::EstimateSink* sink) {
   // Close the trailing interval so that the final window holds every measurement (fixed-lag: the
   // causal outputs already written are not changed).
   if (interval_.numReadings() > 0) closeInterval(t_);
-  if (options_.mode == Mode::kFixedLag) return;
+  if (options_.mode == Mode::kFixedLag) {
+    // The stances still in the window: their estimates now.
+    for (const auto& st : stances_) {
+      if (st->block == nullptr || st->retired) continue;
+      finished_stances_.push_back(stanceEstimate(*st, st->block));
+      ++stats_.stances;
+    }
+    return;
+  }
 
   // Batch: every factor of the log, without the marginalization priors, in one problem.
   graph_.restoreFullProblem();
+  for (const DeferredLink& l : deferred_) {
+    Stance* a = findStance(l.from);
+    Stance* b = findStance(l.to);
+    if (a == nullptr || b == nullptr) continue;
+    const auto& t = options_.terrain;
+    if (l.height)
+      graph_.addFactor(TerrainTerm{std::make_unique<factors::TerrainHeightFactor>(
+                           l.sigma, l.same_spot ? factors::RobustLoss::kNone : factors::RobustLoss::kCauchy,
+                           t.height.loss_scale)},
+                       {a->block, b->block});
+    else
+      graph_.addFactor(TerrainTerm{std::make_unique<factors::StanceWalkFactor>(
+                           t.walk_sigma_log_k, t.walk_sigma_log_c, factors::RobustLoss::kCauchy, t.walk_loss_scale)},
+                       {a->block, b->block});
+  }
   for (int pass = 0; pass <= options_.solver.batch_reweight_passes; ++pass) {
     if (pass > 0) reweightBatch();
     refreshPreintegrations();
@@ -322,6 +369,11 @@ void FactorGraphSmoother::finish(legged::EstimateSink* sink) {
   }
   refreshPreintegrations();
   if (sink != nullptr) writeBatchOutputs(*sink);
+  for (const auto& st : stances_) {
+    if (st->block == nullptr) continue;
+    finished_stances_.push_back(stanceEstimate(*st, st->block));
+    ++stats_.stances;
+  }
 }
 
 std::vector<KeyframeEstimate> FactorGraphSmoother::keyframes() const {
@@ -329,6 +381,234 @@ std::vector<KeyframeEstimate> FactorGraphSmoother::keyframes() const {
   for (const auto& r : graph_.retired()) out.push_back({r.t, unpack(r.x.data())});
   for (std::size_t i = 0; i < graph_.numKeyframes(); ++i) out.push_back({graph_.keyframeTime(i), unpack(graph_.keyframe(i))});
   return out;
+}
+
+// ------------------------------------------------------------------------------------------------
+// Terrain-aware estimation
+// ------------------------------------------------------------------------------------------------
+
+FactorGraphSmoother::Stance* FactorGraphSmoother::findStance(long long id) {
+  for (auto it = stances_.rbegin(); it != stances_.rend(); ++it)
+    if ((*it)->id == id) return it->get();
+  return nullptr;
+}
+
+/// Stances with fewer contact samples do not anchor a later foothold's height.
+constexpr int kMinLinkSamples = 10;
+
+void FactorGraphSmoother::openStance(int leg, const NavBiasState& est, double force_z, double t) {
+  const auto l = static_cast<std::size_t>(leg);
+  const auto& o = options_.terrain;
+  auto st = std::make_unique<Stance>();
+  st->id = tracker_.leg(leg).id;
+  st->leg = leg;
+  st->t_touchdown = t;
+  st->t_last = t;
+  st->sinkage = std::make_shared<factors::StanceSinkage>(o.compliance, 1.0 / o.sample_rate_hz);
+  st->sinkage->reserve(static_cast<std::size_t>(2.0 * o.sample_rate_hz));
+  // Initial value: the compliance of the leg's last stance (or the prior), the foothold where the
+  // kinematics put the contact point, raised by the static sinkage under the touchdown load.
+  const bool first = last_stance_[l] < 0;
+  std::array<double, factors::kStanceSize> x{};
+  if (first) {
+    x[factors::kStanceLogK] = std::log(o.prior_stiffness);
+    x[factors::kStanceLogC] = std::log(o.prior_damping);
+  } else {
+    const Stance* prev = findStance(last_stance_[l]);
+    const double* v = prev != nullptr && prev->block != nullptr ? prev->block : last_value_[l].data();
+    x[factors::kStanceLogK] = v[factors::kStanceLogK];
+    x[factors::kStanceLogC] = v[factors::kStanceLogC];
+  }
+  legged::ComplianceParams theta;
+  theta.log_k = x[factors::kStanceLogK];
+  theta.log_c = x[factors::kStanceLogC];
+  const Vec3 f = est.p_w_b + est.R_w_b * kin_.footPosition(leg) +
+                 Vec3(0.0, 0.0, legged::staticSinkage(force_z, theta, o.compliance).d);
+  x[0] = f.x();
+  x[1] = f.y();
+  x[2] = f.z();
+  st->block = graph_.addVariable(&stance_manifold_, x.data());
+  // The compliance: a prior on the first stance of the leg, else the walk from the leg's last one.
+  const bool batch = options_.mode == Mode::kBatch;
+  if (first) {
+    std::array<double, factors::kStanceSize> mean = x, sigma{};
+    sigma[factors::kStanceLogK] = o.prior_sigma_log;
+    sigma[factors::kStanceLogC] = o.prior_sigma_log;
+    graph_.addFactor(TerrainTerm{std::make_unique<factors::StanceValuePrior>(mean, sigma, factors::RobustLoss::kNone, 1.0)},
+                     {st->block});
+  } else {
+    Stance* prev = findStance(last_stance_[l]);
+    if (prev != nullptr && prev->block != nullptr && !prev->retired) {
+      graph_.addFactor(TerrainTerm{std::make_unique<factors::StanceWalkFactor>(o.walk_sigma_log_k, o.walk_sigma_log_c,
+                                                                              factors::RobustLoss::kCauchy,
+                                                                              o.walk_loss_scale)},
+                       {prev->block, st->block});
+    } else {
+      // The previous stance has left the window: its last value as a stand-in prior (the batch
+      // links the two blocks instead).
+      std::array<double, factors::kStanceSize> mean = last_value_[l], sigma{};
+      sigma[factors::kStanceLogK] = o.walk_sigma_log_k;
+      sigma[factors::kStanceLogC] = o.walk_sigma_log_c;
+      graph_.addFactor(TerrainTerm{std::make_unique<factors::StanceValuePrior>(mean, sigma, factors::RobustLoss::kCauchy,
+                                                                              o.walk_loss_scale)},
+                       {st->block}, /*causal_only=*/batch);
+      if (batch) deferred_.push_back({last_stance_[l], st->id, false, 0.0, false});
+    }
+  }
+  Stance& ref = *st;
+  stances_.push_back(std::move(st));
+  open_stance_[l] = ref.id;
+  last_stance_[l] = ref.id;
+  last_force_t_[l] = t;
+  ++stats_.stances;
+  if (o.height.enabled) addHeightLink(ref);
+}
+
+void FactorGraphSmoother::addHeightLink(Stance& s) {
+  // Terrain heights that stay put. A new foothold at a spot the window already holds a foothold
+  // of (closer than same_spot_m) is tied to the spot's first foothold, without a robust loss, and
+  // that foothold is kept in the window while the spot is in use (re-anchored to the newest
+  // keyframe): every stance at the spot constrains one height, so a kinematic chain biased by an
+  // imperfect compliance model cannot creep from stance to stance. Elsewhere the new foothold is
+  // related to the nearest earlier one within the radius, with a robust loss (a real step or slope
+  // wins). An earlier foothold that has left the window comes from the terrain map as a prior (the
+  // batch links the two blocks instead).
+  const auto& h = options_.terrain.height;
+  const Vec3 f(s.block[0], s.block[1], s.block[2]);
+  const double same2 = h.same_spot_m * h.same_spot_m;
+  Stance* spot = nullptr;     // the earliest in-window foothold at the same spot
+  Stance* nearest = nullptr;  // the nearest in-window foothold within the radius
+  double nearest_d2 = h.radius_m * h.radius_m;
+  for (const auto& o : stances_) {
+    if (o.get() == &s || o->block == nullptr || o->retired || o->t_touchdown >= s.t_touchdown) continue;
+    if (o->t_touchdown < s.t_touchdown - h.max_age_s) continue;
+    if (o->contact_samples < kMinLinkSamples) continue;  // a touchdown bounce, not a foothold
+    const double d2 = (Eigen::Map<const Eigen::Vector2d>(o->block) - f.head<2>()).squaredNorm();
+    if (d2 < same2 && (spot == nullptr || o->t_touchdown < spot->t_touchdown)) spot = o.get();
+    if (d2 <= nearest_d2) {
+      nearest_d2 = d2;
+      nearest = o.get();
+    }
+  }
+  const legged::MapFoothold* m = map_.nearest(f, h.radius_m, s.t_touchdown - h.max_age_s, s.t_touchdown, s.id);
+  const double dm2 = m != nullptr ? (m->p_w.head<2>() - f.head<2>()).squaredNorm() : 1e300;
+  const bool batch = options_.mode == Mode::kBatch;
+  if (spot != nullptr) {
+    const double d2 = (Eigen::Map<const Eigen::Vector2d>(spot->block) - f.head<2>()).squaredNorm();
+    graph_.addFactor(TerrainTerm{std::make_unique<factors::TerrainHeightFactor>(std::sqrt(h.variance(std::sqrt(d2))),
+                                                                                 factors::RobustLoss::kNone,
+                                                                                 h.loss_scale)},
+                     {spot->block, s.block});
+    graph_.setAnchor(spot->block, graph_.newest());  // the spot stays in the window while in use
+  } else if (nearest != nullptr && nearest_d2 <= dm2) {
+    graph_.addFactor(TerrainTerm{std::make_unique<factors::TerrainHeightFactor>(
+                         std::sqrt(h.variance(std::sqrt(nearest_d2))), factors::RobustLoss::kCauchy, h.loss_scale)},
+                     {nearest->block, s.block});
+  } else if (m != nullptr) {
+    const double var = h.variance(std::sqrt(dm2));
+    const bool same_spot = dm2 < same2;
+    std::array<double, factors::kStanceSize> mean{}, sigma{};
+    mean[2] = m->p_w.z();
+    sigma[2] = std::sqrt(var + m->var_z);
+    graph_.addFactor(TerrainTerm{std::make_unique<factors::StanceValuePrior>(
+                         mean, sigma, same_spot ? factors::RobustLoss::kNone : factors::RobustLoss::kCauchy,
+                         h.loss_scale)},
+                     {s.block}, /*causal_only=*/batch);
+    if (batch) deferred_.push_back({m->id, s.id, true, std::sqrt(var), same_spot});
+  } else {
+    return;
+  }
+  ++stats_.height_links;
+}
+
+void FactorGraphSmoother::terrainStage(const legged::LeggedSample& in, const NavBiasState& est) {
+  const int nl = model_->numLegs();
+  for (int l = 0; l < nl; ++l) contact_flags_[static_cast<std::size_t>(l)] = contact_.leg(l).alpha;
+  tracker_.update(in.t, contact_flags_.get());
+  const auto& o = options_.terrain;
+  for (int l = 0; l < nl; ++l) {
+    const auto lu = static_cast<std::size_t>(l);
+    const legged::StanceState& ts = tracker_.leg(l);
+    // Vertical GRF in the world with the estimated attitude.
+    const double force_z = (est.R_w_b * kin_.groundReactionForce(l)).z();
+    if (ts.touchdown) openStance(l, est, force_z, in.t);
+    legged::LegEstimate& le = legs_[lu];
+    le.stiffness = legged::kNotEstimated;
+    le.sinkage = legged::kNotEstimated;
+    le.foothold_w = Vec3::Constant(legged::kNotEstimated);
+    Stance* st = ts.in_stance || ts.liftoff ? findStance(ts.liftoff ? ts.ended_id : ts.id) : nullptr;
+    if (st != nullptr && ts.in_stance) {
+      // The force into the law's bins; a contact-point sample where a bin closes.
+      const bool closed = st->sinkage->add(force_z, ts.touchdown ? 0.0 : in.t - last_force_t_[lu]);
+      last_force_t_[lu] = in.t;
+      const std::size_t n = st->sinkage->size() - 1;
+      if (ts.contact) {
+        st->t_last = in.t;
+        st->load_sum += std::max(force_z, 0.0);
+        ++st->contact_samples;
+        if (closed) interval_.addFootholdSample(st->id, st->sinkage, o.foothold, kin_.footPosition(l), n);
+      }
+      if (st->block != nullptr) {
+        legged::ComplianceParams theta;
+        theta.log_k = st->block[factors::kStanceLogK];
+        theta.log_c = st->block[factors::kStanceLogC];
+        le.stiffness = theta.k();
+        le.sinkage = st->sinkage->at(n, theta).d;
+        le.foothold_w = Vec3(st->block[0], st->block[1], st->block[2]);
+      }
+    }
+    if (ts.liftoff) {
+      if (st != nullptr) st->open = false;
+      open_stance_[lu] = -1;
+    }
+  }
+}
+
+legged::StanceEstimate FactorGraphSmoother::stanceEstimate(const Stance& s, const double* v) const {
+  legged::StanceEstimate e;
+  e.leg = s.leg;
+  e.id = s.id;
+  e.t_touchdown = s.t_touchdown;
+  e.t_liftoff = s.t_last;
+  e.foothold_w = Vec3(v[0], v[1], v[2]);
+  e.var_foothold_z = s.var_fz;
+  legged::ComplianceParams theta;
+  theta.log_k = v[factors::kStanceLogK];
+  theta.log_c = v[factors::kStanceLogC];
+  e.stiffness = theta.k();
+  e.damping = theta.c();
+  e.samples = s.contact_samples;
+  e.mean_load_n = s.contact_samples > 0 ? s.load_sum / s.contact_samples : 0.0;
+  e.secant_stiffness = legged::secantStiffness(e.mean_load_n, theta, options_.terrain.compliance);
+  double dmax = 0.0;
+  for (std::size_t n = 0; n < s.sinkage->size(); ++n) dmax = std::max(dmax, s.sinkage->at(n, theta).d);
+  e.max_sinkage_m = dmax;
+  return e;
+}
+
+void FactorGraphSmoother::retireStances() {
+  for (const WindowGraph::RetiredAux& r : graph_.takeRetiredAux()) {
+    for (auto& st : stances_) {
+      if (st->block != r.block || st->retired) continue;
+      std::copy(r.x.begin(), r.x.end(), st->value.begin());
+      st->retired = true;
+      if (st->contact_samples >= kMinLinkSamples)
+        map_.put({Vec3(r.x[0], r.x[1], r.x[2]), st->var_fz, st->t_touchdown, st->leg, st->id});
+      if (last_stance_[static_cast<std::size_t>(st->leg)] == st->id)
+        last_value_[static_cast<std::size_t>(st->leg)] = st->value;
+      if (options_.mode == Mode::kFixedLag) {
+        finished_stances_.push_back(stanceEstimate(*st, st->value.data()));
+        st->block = nullptr;
+      }
+    }
+  }
+  if (options_.mode == Mode::kFixedLag)
+    std::erase_if(stances_, [](const auto& st) { return st->retired; });
+}
+
+void FactorGraphSmoother::flushStances(legged::EstimateSink& sink) {
+  for (const auto& s : finished_stances_) sink.writeStance(s);
+  finished_stances_.clear();
 }
 
 legged::EstimatorStatistics FactorGraphSmoother::statistics() const {
@@ -343,6 +623,9 @@ legged::EstimatorStatistics FactorGraphSmoother::statistics() const {
           {"legodom_samples", d(stats_.legodom_samples)},
           {"legodom_missing", d(stats_.legodom_missing)},
           {"solve_time_s", stats_.solve_time_s},
+          {"stances", d(stats_.stances)},
+          {"foothold_samples", d(stats_.foothold_samples)},
+          {"height_links", d(stats_.height_links)},
           {"contact_threshold_n", contact_.epsilon()},
           {"rejected_measurements", d(rejectedMeasurements())}};
 }

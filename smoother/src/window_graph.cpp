@@ -64,6 +64,37 @@ double* WindowGraph::addKeyframe(double t, const factors::TangentManifold* manif
   return window_.back()->data.get();
 }
 
+double* WindowGraph::addVariable(const factors::TangentManifold* manifold, const double* initial) {
+  if (window_.empty()) throw std::logic_error("WindowGraph::addVariable before the first keyframe");
+  auto v = std::make_unique<Variable>();
+  v->t = window_.back()->t;
+  v->manifold = manifold;
+  v->keyframe = false;
+  v->anchor = newest();
+  const int n = manifold->AmbientSize();
+  v->data = std::make_unique<double[]>(static_cast<std::size_t>(n));
+  std::copy(initial, initial + n, v->data.get());
+  addToProblem(*v);
+  variables_[v->data.get()] = v.get();
+  aux_.push_back(std::move(v));
+  return aux_.back()->data.get();
+}
+
+void WindowGraph::setAnchor(double* variable, const double* keyframe) {
+  for (auto& v : aux_)
+    if (v->data.get() == variable) {
+      v->anchor = keyframe;
+      return;
+    }
+  throw std::logic_error("WindowGraph::setAnchor: not an auxiliary variable of the window");
+}
+
+std::vector<WindowGraph::RetiredAux> WindowGraph::takeRetiredAux() {
+  std::vector<RetiredAux> out;
+  out.swap(retired_aux_);
+  return out;
+}
+
 bool WindowGraph::isSplit(const double* block) const {
   const auto it = variables_.find(block);
   return it != variables_.end() && it->second->split;
@@ -90,11 +121,12 @@ void WindowGraph::addToProblem(FactorRecord& f) {
   }
 }
 
-FactorRecord& WindowGraph::addFactor(FactorTerm term, std::vector<double*> blocks) {
+FactorRecord& WindowGraph::addFactor(FactorTerm term, std::vector<double*> blocks, bool causal_only) {
   auto f = std::make_unique<FactorRecord>();
   f->term = std::move(term);
   f->blocks = std::move(blocks);
   f->step = step_;
+  f->causal_only = causal_only;
   for (double* b : f->blocks)
     if (manifoldOf(b) == nullptr) throw std::logic_error("WindowGraph::addFactor: a block that is not a variable");
   addToProblem(*f);
@@ -125,79 +157,170 @@ SolveSummary WindowGraph::solve(const SolveOptions& options) {
 
 void WindowGraph::marginalizeOldest() {
   if (window_.size() < 2) throw std::logic_error("WindowGraph::marginalizeOldest: fewer than two keyframes");
+  if (frontier_.empty()) graveyard_.clear();  // no recursive information kept
   std::unique_ptr<Variable> oldest = std::move(window_.front());
   window_.pop_front();
-  double* b0 = oldest->data.get();
+  // The keyframe and the auxiliary variables anchored to it.
+  std::vector<std::unique_ptr<Variable>> gone;
+  for (auto it = aux_.begin(); it != aux_.end();) {
+    if ((*it)->anchor == oldest->data.get()) {
+      gone.push_back(std::move(*it));
+      it = aux_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  std::vector<double*> m_blocks{oldest->data.get()};
+  for (const auto& v : gone) m_blocks.push_back(v->data.get());
+  const auto isGone = [&](const double* b) { return std::find(m_blocks.begin(), m_blocks.end(), b) != m_blocks.end(); };
   std::vector<factors::FactorRef> refs;
   std::vector<std::size_t> idx;
   for (std::size_t k = 0; k < factors_.size(); ++k) {
     const auto& f = factors_[k];
-    if (std::find(f->blocks.begin(), f->blocks.end(), b0) != f->blocks.end()) {
+    if (std::any_of(f->blocks.begin(), f->blocks.end(), isGone)) {
       refs.push_back({f->cost(), nullptr, f->blocks});
       idx.push_back(k);
     }
   }
-  const factors::TangentManifold* m0 = oldest->manifold;
-  const factors::ManifoldOf mof = [this, b0, m0](const double* b) { return b == b0 ? m0 : manifoldOf(b); };
-  factors::MarginalizationResult m = factors::marginalize(refs, {b0}, mof);
+  const factors::ManifoldOf mof = [this](const double* b) { return manifoldOf(b); };
+  factors::MarginalizationResult m = factors::marginalize(refs, m_blocks, mof);
   for (auto it = idx.rbegin(); it != idx.rend(); ++it) {
     problem_->RemoveResidualBlock(factors_[*it]->id);
     if (keep_history_ && !factors_[*it]->isMarginal()) archive_.push_back(std::move(factors_[*it]));
     factors_.erase(factors_.begin() + static_cast<std::ptrdiff_t>(*it));
   }
-  problem_->RemoveParameterBlock(b0);
-  if (oldest->split) problem_->RemoveParameterBlock(b0 + factors::kP);
+  const auto retire = [&](std::unique_ptr<Variable>& v, std::vector<std::unique_ptr<Variable>>& history) {
+    double* b = v->data.get();
+    problem_->RemoveParameterBlock(b);
+    if (v->split) problem_->RemoveParameterBlock(b + factors::kP);
+    if (keep_history_) {
+      history.push_back(std::move(v));
+    } else {
+      // Freed after the next recursive update: until then the frontier may still name it, and a
+      // new variable must not reuse its address.
+      variables_.erase(b);
+      graveyard_.push_back(std::move(v));
+    }
+  };
+  double* b0 = oldest->data.get();
   retired_.push_back({oldest->t, std::vector<double>(b0, b0 + oldest->manifold->AmbientSize())});
-  if (keep_history_)
-    history_.push_back(std::move(oldest));
-  else
-    variables_.erase(b0);
+  for (auto& v : gone) retired_aux_.push_back({v->data.get(), std::vector<double>(v->data.get(), v->data.get() + v->manifold->AmbientSize())});
+  retire(oldest, history_);
+  for (auto& v : gone) retire(v, aux_history_);
   if (m.prior) addFactor(MarginalTerm{std::move(m.prior)}, m.kept_blocks);
   ++marginalizations_;
 }
 
 bool WindowGraph::updateRecursiveInformation() {
   const factors::ManifoldOf mof = [this](const double* b) { return manifoldOf(b); };
+  // The new frontier N: the newest keyframe and the auxiliary variables in the window.
+  std::vector<double*> N{newest()};
+  for (const auto& v : aux_) N.push_back(v->data.get());
+  // U = P ∪ N, P first (the previous frontier's information is in P's order).
+  std::vector<double*> U = frontier_;
+  for (double* b : N)
+    if (std::find(U.begin(), U.end(), b) == U.end()) U.push_back(b);
+  const auto inU = [&](const double* b) { return std::find(U.begin(), U.end(), b) != U.end(); };
   std::vector<factors::FactorRef> refs;
-  if (window_.size() == 1) {
-    double* b = newest();
-    for (const auto& f : factors_)
-      if (f->step == step_ && !f->isMarginal() && f->blocks.size() == 1 && f->blocks[0] == b)
-        refs.push_back({f->cost(), nullptr, f->blocks});
-    Eigen::MatrixXd H;
-    Eigen::VectorXd g;
-    if (refs.empty() || !factors::linearize(refs, {b}, mof, H, g)) return false;
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(H);
-    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
-    newest_info_ = H;
-    newest_cov_ = ldlt.solve(Eigen::MatrixXd::Identity(H.rows(), H.cols()));
-    return true;
-  }
-  if (newest_info_.size() == 0) return false;
-  double* bi = window_[window_.size() - 2]->data.get();
-  double* bj = newest();
-  const Eigen::LLT<Eigen::MatrixXd> llt(0.5 * (newest_info_ + newest_info_.transpose()));
-  if (llt.info() != Eigen::Success) return false;
-  const factors::RowMajorMatrix S = llt.matrixU();
-  const factors::TangentManifold* mi = manifoldOf(bi);
-  std::vector<std::vector<double>> xbar{std::vector<double>(bi, bi + mi->AmbientSize())};
-  factors::LinearizedPriorFactor prior_i({mi}, xbar, S, Eigen::VectorXd::Zero(S.rows()));
-  refs.push_back({&prior_i, nullptr, {bi}});
   for (const auto& f : factors_) {
     if (f->step != step_ || f->isMarginal()) continue;
-    const bool only_ij =
-        std::all_of(f->blocks.begin(), f->blocks.end(), [&](const double* b) { return b == bi || b == bj; });
-    if (only_ij) refs.push_back({f->cost(), nullptr, f->blocks});
+    if (std::all_of(f->blocks.begin(), f->blocks.end(), inU)) refs.push_back({f->cost(), nullptr, f->blocks});
   }
-  const factors::MarginalizationResult m = factors::marginalize(refs, {bi}, mof);
-  if (!m.prior || m.kept_blocks.size() != 1 || m.kept_blocks[0] != bj) return false;
-  const auto& Sj = m.prior->sqrtInformation();
-  const Eigen::MatrixXd info = Sj.transpose() * Sj;
+  struct ClearGraveyard {
+    std::vector<std::unique_ptr<Variable>>& g;
+    ~ClearGraveyard() { g.clear(); }
+  } clear_graveyard{graveyard_};
+  if (refs.empty() && frontier_.empty()) return false;
+  // The previous frontier may hold variables that have since left the graph (marginalized): their
+  // manifolds are gone from the index, but their tangent sizes are those of the information.
+  std::vector<int> size, off;
+  int n = 0;
+  for (std::size_t k = 0; k < U.size(); ++k) {
+    const factors::TangentManifold* m = manifoldOf(U[k]);
+    int t = 0;
+    if (m != nullptr) {
+      t = m->TangentSize();
+    } else {
+      t = frontier_sizes_[k];  // a previous frontier variable (k < frontier_.size())
+    }
+    size.push_back(t);
+    off.push_back(n);
+    n += t;
+  }
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+  if (!frontier_.empty()) {
+    const Eigen::Index p = frontier_info_.rows();
+    H.topLeftCorner(p, p) = frontier_info_;
+  }
+  if (!refs.empty()) {
+    // The step's factors only touch variables that are in the graph.
+    std::vector<double*> live;
+    for (double* b : U)
+      if (manifoldOf(b) != nullptr) live.push_back(b);
+    Eigen::MatrixXd Hf;
+    Eigen::VectorXd g;
+    if (!factors::linearize(refs, live, mof, Hf, g)) return false;
+    int r = 0;
+    std::vector<int> live_off;
+    for (std::size_t k = 0; k < U.size(); ++k)
+      if (manifoldOf(U[k]) != nullptr) live_off.push_back(off[k]);
+    std::vector<int> live_size;
+    for (double* b : live) live_size.push_back(manifoldOf(b)->TangentSize());
+    for (std::size_t a2 = 0; a2 < live.size(); ++a2) {
+      int c = 0;
+      for (std::size_t b2 = 0; b2 < live.size(); ++b2) {
+        H.block(live_off[a2], live_off[b2], live_size[a2], live_size[b2]) += Hf.block(r, c, live_size[a2], live_size[b2]);
+        c += live_size[b2];
+      }
+      r += live_size[a2];
+    }
+  }
+  // Eliminate E = U \ N.
+  // Kept in N's order (the new frontier's), eliminated the rest.
+  std::vector<int> keep_idx, elim_idx;
+  for (double* b : N) {
+    const auto k = static_cast<std::size_t>(std::find(U.begin(), U.end(), b) - U.begin());
+    for (int j = 0; j < size[k]; ++j) keep_idx.push_back(off[k] + j);
+  }
+  for (std::size_t k = 0; k < U.size(); ++k)
+    if (std::find(N.begin(), N.end(), U[k]) == N.end())
+      for (int j = 0; j < size[k]; ++j) elim_idx.push_back(off[k] + j);
+  const auto sub = [&](const std::vector<int>& rows, const std::vector<int>& cols) {
+    Eigen::MatrixXd M(rows.size(), cols.size());
+    for (std::size_t i = 0; i < rows.size(); ++i)
+      for (std::size_t j = 0; j < cols.size(); ++j) M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = H(rows[i], cols[j]);
+    return M;
+  };
+  Eigen::MatrixXd info = sub(keep_idx, keep_idx);
+  if (!elim_idx.empty()) {
+    const Eigen::MatrixXd Hee = sub(elim_idx, elim_idx);
+    const Eigen::MatrixXd Hke = sub(keep_idx, elim_idx);
+    const Eigen::LDLT<Eigen::MatrixXd> ee(0.5 * (Hee + Hee.transpose()));
+    if (ee.info() != Eigen::Success) return false;
+    info -= Hke * ee.solve(Hke.transpose());
+  }
+  info = 0.5 * (info + info.transpose()).eval();
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(info);
-  if (ldlt.info() != Eigen::Success) return false;
-  newest_info_ = info;
-  newest_cov_ = ldlt.solve(Eigen::MatrixXd::Identity(info.rows(), info.cols()));
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
+  Eigen::MatrixXd cov = ldlt.solve(Eigen::MatrixXd::Identity(info.rows(), info.cols()));
+  if (!cov.allFinite() || cov.diagonal().minCoeff() <= 0.0) return false;
+  frontier_ = N;
+  frontier_sizes_.clear();
+  for (double* b : N) frontier_sizes_.push_back(manifoldOf(b)->TangentSize());
+  frontier_info_ = std::move(info);
+  frontier_cov_ = std::move(cov);
+  const int t0 = frontier_sizes_[0];
+  newest_cov_ = frontier_cov_.topLeftCorner(t0, t0);
   return true;
+}
+
+Eigen::MatrixXd WindowGraph::frontierCovariance(const double* block) const {
+  int o = 0;
+  for (std::size_t k = 0; k < frontier_.size(); ++k) {
+    if (frontier_[k] == block) return frontier_cov_.block(o, o, frontier_sizes_[k], frontier_sizes_[k]);
+    o += frontier_sizes_[k];
+  }
+  return {};
 }
 
 void WindowGraph::restoreFullProblem() {
@@ -205,6 +328,7 @@ void WindowGraph::restoreFullProblem() {
   for (auto& f : factors_)
     if (!f->isMarginal()) archive_.push_back(std::move(f));
   factors_.clear();
+  std::erase_if(archive_, [](const auto& f) { return f->causal_only; });
   problem_ = newProblem();
   for (auto& v : window_) history_.push_back(std::move(v));
   window_.clear();
@@ -215,6 +339,11 @@ void WindowGraph::restoreFullProblem() {
   }
   history_.clear();
   retired_.clear();
+  for (auto& v : aux_history_) {
+    addToProblem(*v);
+    aux_.push_back(std::move(v));
+  }
+  aux_history_.clear();
   factors_ = std::move(archive_);
   archive_.clear();
   // In the order they were added (the archive holds them in the order they left the window).

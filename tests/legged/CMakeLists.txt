@@ -4,5 +4,6 @@ proprio_test(NAME test_legged
     test_contact.cpp
     test_leg_odometry.cpp
     test_imu_front_end.cpp
+    test_compliance.cpp
   DEPS proprio::legged proprio_test_helpers
   TIMEOUT 120)

@@ -145,8 +145,8 @@ SolveOptions exactSolve() {
 
 // The production fixed-lag machinery: WindowGraph with a window of `window` keyframes; each step
 // adds a keyframe (the prediction as its initial guess), its motion and measurement factors,
-// solves, marginalizes the oldest keyframes beyond the window and updates the newest keyframe's
-// recursive information. `check(k, graph)` runs after every step.
+// solves, updates the frontier's recursive information and marginalizes the oldest keyframes
+// beyond the window. `check(k, graph)` runs after every step.
 void fixedLag(const LinearProblem& lp, int window, const std::function<void(int, const WindowGraph&)>& check) {
   WindowGraph g(/*keep_history=*/false);
   for (int k = 0; k <= lp.steps; ++k) {
@@ -160,8 +160,8 @@ void fixedLag(const LinearProblem& lp, int window, const std::function<void(int,
       g.addFactor(GenericTerm{lp.motion()}, {bprev, bk});
     g.addFactor(GenericTerm{lp.meas(k)}, {bk});
     g.solve(exactSolve());
-    while (static_cast<int>(g.numKeyframes()) > window) g.marginalizeOldest();
     ASSERT_TRUE(g.updateRecursiveInformation()) << "step " << k;
+    while (static_cast<int>(g.numKeyframes()) > window) g.marginalizeOldest();
     check(k, g);
   }
 }
@@ -244,6 +244,120 @@ TEST(LinearEquivalence, AGraphWithHistoryRestoresTheBatchProblem) {
                                 .cwiseAbs()
                                 .maxCoeff());
   EXPECT_LT(worst, 1e-9);
+}
+
+// Auxiliary variables (the smoother's stance blocks): a 1-D offset c_s per segment of 5 steps,
+// observed with every state of its segment (y_k = x_k[0] + c_s + noise), random-walking from
+// segment to segment, anchored to its segment's last keyframe and marginalized with it. At every
+// step the fixed-lag window (keyframes and offsets) equals the batch solution, and the recursive
+// covariance of the newest keyframe its batch marginal.
+TEST(LinearEquivalence, AuxiliaryVariablesMarginalizedWithTheirAnchorEqualBatch) {
+  const LinearProblem lp;
+  const int seg = 5;
+  const factors::VectorManifold kVec1(1);
+  std::mt19937 rng(9);
+  std::normal_distribution<double> nrm(0.0, 1.0);
+  std::vector<double> y;
+  for (int k = 0; k <= lp.steps; ++k) y.push_back(lp.z[static_cast<std::size_t>(k)][0] + 0.3 + 0.05 * nrm(rng));
+  const MatrixXd Ry = MatrixXd::Constant(1, 1, 1.0 / 0.1);           // sqrt information of y
+  const MatrixXd Wc = MatrixXd::Constant(1, 1, 1.0 / 0.05);          // random walk between segments
+  const MatrixXd W0 = MatrixXd::Constant(1, 1, 1.0 / 1.0);           // prior on the first offset
+  const auto yFactor = [&](int k) {
+    MatrixXd Hx(1, 2);
+    Hx << 1.0, 0.0;
+    return std::make_unique<LinearGaussianFactor>(std::vector<MatrixXd>{Hx, MatrixXd::Identity(1, 1)},
+                                                  VectorXd::Constant(1, y[static_cast<std::size_t>(k)]), Ry);
+  };
+  const auto walk = [&] {
+    return std::make_unique<LinearGaussianFactor>(std::vector<MatrixXd>{-MatrixXd::Identity(1, 1), MatrixXd::Identity(1, 1)},
+                                                  VectorXd::Zero(1), Wc);
+  };
+  const auto offsetPrior = [&] {
+    return std::make_unique<LinearGaussianFactor>(std::vector<MatrixXd>{MatrixXd::Identity(1, 1)}, VectorXd::Zero(1), W0);
+  };
+  // Batch up to step `last`: states and offsets, and the last state's marginal covariance.
+  const auto batchAux = [&](int last, std::vector<VectorXd>& xs, std::vector<double>& cs, MatrixXd& P) {
+    const int nseg = last / seg + 1;
+    xs.assign(static_cast<std::size_t>(last + 1), VectorXd::Zero(2));
+    std::vector<VectorXd> c(static_cast<std::size_t>(nseg), VectorXd::Zero(1));
+    std::vector<std::unique_ptr<LinearGaussianFactor>> costs;
+    std::vector<FactorRef> refs;
+    std::vector<double*> blocks;
+    for (auto& x : xs) blocks.push_back(x.data());
+    for (auto& v : c) blocks.push_back(v.data());
+    const auto add = [&](std::unique_ptr<LinearGaussianFactor> f, std::vector<double*> b) {
+      refs.push_back({f.get(), nullptr, b});
+      costs.push_back(std::move(f));
+    };
+    add(lp.prior(), {xs[0].data()});
+    add(offsetPrior(), {c[0].data()});
+    for (int k = 0; k <= last; ++k) {
+      const auto ku = static_cast<std::size_t>(k);
+      if (k > 0) add(lp.motion(), {xs[ku - 1].data(), xs[ku].data()});
+      add(lp.meas(k), {xs[ku].data()});
+      add(yFactor(k), {xs[ku].data(), c[static_cast<std::size_t>(k / seg)].data()});
+      if (k % seg == 0 && k > 0) add(walk(), {c[static_cast<std::size_t>(k / seg - 1)].data(), c[static_cast<std::size_t>(k / seg)].data()});
+    }
+    ceres::Problem p(problemOptions());
+    for (const auto& r : refs) p.AddResidualBlock(const_cast<ceres::CostFunction*>(r.cost), nullptr, r.blocks);
+    solve(p);
+    const factors::ManifoldOf mof = [&](const double* b) -> const factors::TangentManifold* {
+      for (const auto& x : xs)
+        if (x.data() == b) return &kVec2;
+      return &kVec1;
+    };
+    P = factors::marginalCovariance(refs, blocks, xs.back().data(), mof);
+    cs.clear();
+    for (const auto& v : c) cs.push_back(v[0]);
+  };
+  for (int window : {2, 4, 9}) {
+    WindowGraph g(/*keep_history=*/false);
+    std::vector<double*> offsets;  // per segment, while in the window (null once marginalized)
+    double worst_x = 0.0, worst_c = 0.0, worst_cov = 0.0;
+    for (int k = 0; k <= lp.steps; ++k) {
+      const VectorXd guess = VectorXd::Zero(2);
+      double* bprev = k > 0 ? g.newest() : nullptr;
+      double* bk = g.addKeyframe(0.1 * k, &kVec2, guess.data(), false);
+      if (k == 0)
+        g.addFactor(GenericTerm{lp.prior()}, {bk});
+      else
+        g.addFactor(GenericTerm{lp.motion()}, {bprev, bk});
+      g.addFactor(GenericTerm{lp.meas(k)}, {bk});
+      if (k % seg == 0) {
+        const double zero = 0.0;
+        offsets.push_back(g.addVariable(&kVec1, &zero));
+        if (k == 0)
+          g.addFactor(GenericTerm{offsetPrior()}, {offsets.back()});
+        else
+          g.addFactor(GenericTerm{walk()}, {offsets[offsets.size() - 2], offsets.back()});
+      }
+      g.addFactor(GenericTerm{yFactor(k)}, {bk, offsets.back()});
+      g.setAnchor(offsets.back(), bk);  // the offset is marginalized with its segment's last keyframe
+      g.solve(exactSolve());
+      ASSERT_TRUE(g.updateRecursiveInformation()) << "step " << k;
+      while (static_cast<int>(g.numKeyframes()) > window) g.marginalizeOldest();
+      for (const auto& r : g.takeRetiredAux())
+        for (auto& o : offsets)
+          if (o == r.block) o = nullptr;
+      std::vector<VectorXd> xs;
+      std::vector<double> cs;
+      MatrixXd P;
+      batchAux(k, xs, cs, P);
+      const auto n = static_cast<int>(g.numKeyframes());
+      for (int i = 0; i < n; ++i)
+        worst_x = std::max(worst_x, (Eigen::Map<const VectorXd>(g.keyframe(static_cast<std::size_t>(i)), 2) -
+                                     xs[static_cast<std::size_t>(k - (n - 1) + i)])
+                                        .cwiseAbs()
+                                        .maxCoeff());
+      for (std::size_t s2 = 0; s2 < offsets.size(); ++s2)
+        if (offsets[s2] != nullptr) worst_c = std::max(worst_c, std::abs(*offsets[s2] - cs[s2]));
+      worst_cov = std::max(worst_cov, (g.newestCovariance() - P).norm() / P.norm());
+    }
+    EXPECT_LT(worst_x, 1e-6) << "window " << window;
+    EXPECT_LT(worst_c, 1e-6) << "window " << window;
+    EXPECT_LT(worst_cov, 1e-6) << "window " << window;
+    EXPECT_GT(g.marginalizations(), 20) << "window " << window;
+  }
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <sstream>
 
 #include "proprio/core/error.hpp"
 #include "proprio/core/option_schema.hpp"
@@ -128,7 +129,12 @@ TEST(SmootherOptionsYaml, EveryKeyRoundTripsAndBadKeysCarryTheirPosition) {
                         "contact.hysteresis_n", "contact.consistency_sigma", "init.attitude", "init.rpy",
                         "init.gyro_bias", "legodom.loss", "solver.batch_reweight_passes"})
     EXPECT_NE(std::find(keys.begin(), keys.end(), k), keys.end()) << k;
-  EXPECT_EQ(std::count(defaults.begin(), defaults.end(), '#'), static_cast<long>(keys.size()) + 6);  // + 6 sections
+  // Every line (field or section) carries its documentation.
+  std::istringstream lines(defaults);
+  std::size_t n_lines = 0;
+  for (std::string line; std::getline(lines, line); ++n_lines)
+    EXPECT_NE(line.find("  # "), std::string::npos) << line;
+  EXPECT_GT(n_lines, keys.size());
   // Changed values survive print -> read -> print, bit for bit.
   o.keyframe_rate_hz = 25.0;
   o.gravity_w = Vec3(0.1, 0.0, -9.7);

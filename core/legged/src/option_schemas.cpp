@@ -35,4 +35,26 @@ std::vector<config::OptionEntry> initialStateSchema(InitialStateOptions& o) {
           field("velocity", &o.velocity, "[m/s] v_w_b")};
 }
 
+std::vector<config::OptionEntry> terrainSchema(bool& enabled, ComplianceOptions& compliance,
+                                               TerrainHeightOptions& height, StanceOptions& stance,
+                                               std::vector<config::OptionEntry> extra) {
+  std::vector<config::OptionEntry> out{
+      field("enabled", &enabled, "terrain-aware estimation"),
+      config::choice("law", &compliance.law,
+                     {{"kelvin_voigt", ComplianceLaw::kKelvinVoigt}, {"hunt_crossley", ComplianceLaw::kHuntCrossley}},
+                     "compliance law: F = k d + c d' or F = k d^n + c d^n d'"),
+      field("exponent", &compliance.exponent, "[-] n of the Hunt-Crossley law"),
+      field("merge_gap_s", &stance.merge_gap_s, "[s] a contact drop this short does not end a stance"),
+      config::section("height", "terrain height continuity between footholds",
+                      {field("enabled", &height.enabled, "relate new footholds to the nearest earlier one"),
+                       field("radius_m", &height.radius_m, "[m] search radius for the earlier foothold"),
+                       field("sigma0_m", &height.sigma0_m, "[m] height noise at one spot"),
+                       field("slope_per_m", &height.slope_per_m, "[m/m] height change per metre tolerated"),
+                       field("loss_scale", &height.loss_scale, "[sigma] Cauchy scale (steps win over the prior)"),
+                       field("same_spot_m", &height.same_spot_m, "[m] closer footholds are the same spot: no robust loss"),
+                       field("max_age_s", &height.max_age_s, "[s] older footholds are ignored")})};
+  for (auto& e : extra) out.push_back(std::move(e));
+  return out;
+}
+
 }  // namespace proprio::legged

@@ -1,12 +1,15 @@
 // The measurements between the newest keyframe i and the next one j, accumulated sample by sample
 // until j is created: the IMU readings, preintegrated about the biases of i
-// (factors/imu_preintegration.hpp), and every leg-odometry sample of the interval with its
-// contact weight (factors/leg_odometry_factor.hpp, predicted from i through the preintegration up
-// to the sample). close() hands both over as factor terms for the window graph.
+// (factors/imu_preintegration.hpp), every leg-odometry sample of the interval with its contact
+// weight (factors/leg_odometry_factor.hpp), and (terrain-aware) the contact-point samples of each
+// stance (factors/terrain_factors.hpp), all predicted from i through the preintegration up to the
+// sample. close() hands them over as factor terms for the window graph.
 #pragma once
 
+#include <map>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "proprio/factors/imu_preintegration.hpp"
 #include "proprio/factors/leg_odometry_factor.hpp"
@@ -30,6 +33,11 @@ class IntervalAccumulator {
   /// [0, 1] and the part of W that does not depend on the estimate (kept by re-weighting).
   void addLegSample(const Vec3& v_b, double weight, double base_weight);
 
+  /// A contact-point sample of stance `stance_id` at the interval's current end: the foot's FK
+  /// p_b_foot [m] and the sample's index in the stance's force history.
+  void addFootholdSample(long long stance_id, const std::shared_ptr<const factors::StanceSinkage>& sinkage,
+                         const factors::FootholdFactorOptions& options, const Vec3& p_b_foot, std::size_t force_index);
+
   /// The state at the interval's current end predicted from x_i (biases held).
   factors::NavBiasState predict(const factors::NavBiasState& x_i) const;
   std::size_t numReadings() const { return pre_ ? pre_->numReadings() : 0; }
@@ -38,6 +46,8 @@ class IntervalAccumulator {
   struct Terms {
     ImuTerm imu;                         ///< between i and j
     std::optional<LegVelocityTerm> leg;  ///< on i, when the interval has leg samples
+    /// Per stance with samples in the interval (stance id, factor on i and the stance block).
+    std::vector<std::pair<long long, FootholdTerm>> footholds;
   };
   /// Hands over the interval's factors (the accumulator is empty afterwards).
   Terms close();
@@ -47,6 +57,7 @@ class IntervalAccumulator {
   factors::LegOdometryFactorOptions legodom_;
   std::unique_ptr<factors::ImuPreintegration> pre_;
   std::unique_ptr<factors::LegVelocityFactor> leg_;
+  std::map<long long, std::unique_ptr<factors::FootholdFactor>> footholds_;
 };
 
 }  // namespace proprio::smoother

@@ -11,10 +11,14 @@
 #include "proprio/core/option_schema.hpp"
 #include "proprio/factors/imu_preintegration.hpp"
 #include "proprio/factors/leg_odometry_factor.hpp"
+#include "proprio/factors/terrain_factors.hpp"
+#include "proprio/legged/compliance.hpp"
 #include "proprio/legged/contact.hpp"
 #include "proprio/legged/imu_front_end.hpp"
 #include "proprio/legged/initial_state.hpp"
 #include "proprio/legged/soft_contact.hpp"
+#include "proprio/legged/stance.hpp"
+#include "proprio/legged/terrain_map.hpp"
 
 namespace proprio::smoother {
 
@@ -65,6 +69,28 @@ struct SmootherOptions {
     double acc_bias_sigma = 0.05;     ///< [m/s²]
   } prior;
 
+  /// Terrain-aware estimation (docs/terrain.md): each stance of each foot gets a foothold (the
+  /// unloaded surface point) tied to the base by the leg kinematics at its contact samples, a
+  /// compliance law that lets the contact point sink under the measured load, with its
+  /// parameters estimated per stance (random walk from stance to stance), and terrain height
+  /// continuity between a new foothold and the nearest earlier one. Replaces the leg-velocity
+  /// factors.
+  struct Terrain {
+    bool enabled = false;
+    legged::ComplianceOptions compliance;  ///< law and exponent
+    /// Contact-point samples per second and foot, and the compliance law's integration rate [Hz], > 0.
+    double sample_rate_hz = 100.0;
+    factors::FootholdFactorOptions foothold;  ///< per-sample contact-point noise and robust loss
+    double walk_sigma_log_k = 0.2;   ///< random walk of log k from stance to stance [-], > 0
+    double walk_sigma_log_c = 0.3;   ///< of log c [-], > 0
+    double walk_loss_scale = 2.0;    ///< Cauchy scale of the walk [sigma] (the terrain may change), > 0
+    double prior_stiffness = 1e5;    ///< k of the first stance's prior [N/m^n], > 0
+    double prior_damping = 1e4;      ///< c of that prior [N s/m^(n+1)], > 0
+    double prior_sigma_log = 4.0;    ///< its sigma of log k and log c [-], > 0
+    legged::TerrainHeightOptions height;  ///< height continuity of footholds
+    legged::StanceOptions stance;         ///< stance segmentation of the contact flags
+  } terrain;
+
   struct Solver {
     int max_iterations = 1;         ///< per keyframe solve (fixed-lag; warm-started Gauss-Newton-like steps) [-]
     bool dense = false;             ///< fixed-lag: DENSE_NORMAL_CHOLESKY instead of SuiteSparse
@@ -80,9 +106,15 @@ struct SmootherOptions {
 /// Every configuration key of SmootherOptions (core/option_schema.hpp).
 std::vector<config::OptionEntry> smootherOptionsSchema(SmootherOptions& o);
 
-/// Reads a `smoother:` / `batch:` section over the defaults of `mode` and validates it (errors
-/// name `file` and the node's line and column).
-SmootherOptions smootherOptionsFromYaml(const YAML::Node& section, const std::string& file, Mode mode);
+/// Reads a `smoother:` / `batch:` section over `base` (its mode and defaults) and validates it
+/// (errors name `file` and the node's line and column).
+SmootherOptions smootherOptionsFromYaml(const YAML::Node& section, const std::string& file, SmootherOptions base);
+/// The same over the defaults of `mode`.
+inline SmootherOptions smootherOptionsFromYaml(const YAML::Node& section, const std::string& file, Mode mode) {
+  SmootherOptions o;
+  o.mode = mode;
+  return smootherOptionsFromYaml(section, file, o);
+}
 /// The documented YAML of every option (without the section key); reading it back gives the
 /// same options bit for bit.
 std::string smootherOptionsToYaml(const SmootherOptions& options);

@@ -29,6 +29,7 @@
 // whose window is longer than the log therefore solves the same problem as batch.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <vector>
 
@@ -39,6 +40,8 @@
 #include "proprio/legged/imu_front_end.hpp"
 #include "proprio/legged/initial_state.hpp"
 #include "proprio/legged/leg_kinematics_cache.hpp"
+#include "proprio/legged/stance.hpp"
+#include "proprio/legged/terrain_map.hpp"
 #include "proprio/smoother/interval.hpp"
 #include "proprio/smoother/options.hpp"
 #include "proprio/smoother/window_graph.hpp"
@@ -54,6 +57,9 @@ struct SmootherStats {
   long long reintegrations = 0;
   long long legodom_samples = 0;       ///< leg-odometry samples in factors
   long long legodom_missing = 0;       ///< samples without a usable leg (W below min_sample_weight)
+  long long stances = 0;               ///< terrain-aware: stances (footholds) estimated
+  long long foothold_samples = 0;      ///< terrain-aware: contact-point samples in factors
+  long long height_links = 0;          ///< terrain-aware: footholds related to an earlier one
   double solve_time_s = 0.0;           ///< wall time inside ceres::Solve [s]
 };
 
@@ -85,6 +91,7 @@ class FactorGraphSmoother final : public legged::Estimator {
   void finish(legged::EstimateSink* sink) override;
   legged::EstimatorStatistics statistics() const override;
   long long rejectedMeasurements() const override { return stats_.rejected_samples; }
+  void flushStances(legged::EstimateSink& sink) override;
 
   /// Keyframe estimates: those that left the window (their values then), then the window's.
   std::vector<KeyframeEstimate> keyframes() const;
@@ -103,6 +110,14 @@ class FactorGraphSmoother final : public legged::Estimator {
   void contactStage(const legged::LeggedSample& in, const factors::NavBiasState& est);
   void reweightBatch();
   void writeBatchOutputs(legged::EstimateSink& sink);
+  // Terrain-aware estimation (options_.terrain.enabled).
+  struct Stance;
+  void terrainStage(const legged::LeggedSample& in, const factors::NavBiasState& est);
+  void openStance(int leg, const factors::NavBiasState& est, double force_z, double t);
+  void addHeightLink(Stance& s);
+  void retireStances();
+  legged::StanceEstimate stanceEstimate(const Stance& s, const double* value) const;
+  Stance* findStance(long long id);
 
   std::shared_ptr<const RobotModel> model_;
   ImuExtrinsics mount_;
@@ -142,6 +157,39 @@ class FactorGraphSmoother final : public legged::Estimator {
   };
   std::vector<BatchSample> batch_samples_;
   std::vector<BatchLeg> batch_legs_;  ///< numLegs() per sample
+
+  // Terrain-aware state.
+  struct Stance {
+    long long id = -1;
+    int leg = -1;
+    double t_touchdown = 0.0, t_last = 0.0;
+    std::shared_ptr<factors::StanceSinkage> sinkage;
+    double* block = nullptr;   ///< in the graph (batch: always; fixed-lag: until it is marginalized)
+    bool open = true;
+    bool retired = false;
+    double var_fz = 0.0;       ///< foothold height variance from the frontier [m^2]
+    double load_sum = 0.0;     ///< sum of the vertical force over contact samples [N]
+    int contact_samples = 0;
+    std::array<double, factors::kStanceSize> value{};  ///< its value when it left the window
+  };
+  /// Links the batch adds between stance blocks where the causal pass had only a stand-in prior.
+  struct DeferredLink {
+    long long from, to;
+    bool height;   ///< height continuity (else the compliance walk)
+    double sigma;  ///< height: sigma_h [m]
+    bool same_spot;  ///< height: without a robust loss
+  };
+  factors::VectorManifold stance_manifold_{factors::kStanceSize};
+  legged::StanceTracker tracker_;
+  legged::TerrainMap map_;
+  std::vector<std::unique_ptr<Stance>> stances_;  ///< fixed-lag: those in the window; batch: all
+  std::unique_ptr<bool[]> contact_flags_;         ///< per leg: the detector's flag at this sample
+  std::vector<long long> open_stance_;            ///< per leg: id of the open stance, or -1
+  std::vector<long long> last_stance_;            ///< per leg: id of the latest stance, or -1
+  std::vector<std::array<double, factors::kStanceSize>> last_value_;  ///< per leg: its last value
+  std::vector<double> last_force_t_;              ///< per leg: time of the last force sample
+  std::vector<DeferredLink> deferred_;
+  std::vector<legged::StanceEstimate> finished_stances_;  ///< finished, not yet flushed
   SmootherStats stats_;
 };
 

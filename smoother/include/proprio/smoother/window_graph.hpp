@@ -13,12 +13,19 @@
 // those factors touch, added to the window as a marginal prior. Exact for linear-Gaussian
 // factors: the window's solution then equals the batch solution of all factors so far.
 //
-// Recursive information of the newest keyframe (updateRecursiveInformation, after the factors of
-// a step have been added): with i the previous newest keyframe and j the newest,
-//   Λ_j = Schur_i( Λ_i as a prior at x_i  +  the step's factors on {i, j} ),
-// and at the first keyframe Λ_0 = the information of the step-0 factors. It is the newest
-// keyframe's marginal information given every factor so far (exact in the linear case, up to
-// re-linearisation otherwise) at the cost of one 2-keyframe elimination per step.
+// Auxiliary variables (e.g. the smoother's stance blocks: a foothold and its ground's compliance)
+// live in the window beside the keyframes. Each is anchored to a keyframe (setAnchor) and is
+// marginalized together with it: when the oldest keyframe K is marginalized, so is every
+// auxiliary variable anchored to K.
+//
+// Recursive information of the frontier (updateRecursiveInformation, after the factors of a step
+// have been added): the frontier is the newest keyframe and every auxiliary variable in the
+// window. With P the previous frontier (keyframe i, ...) and N the new one (keyframe j, ...),
+//   Λ_N = Schur_{P \ N}( Λ_P  +  H of the step's factors on P ∪ N ),
+// and at the first keyframe Λ = the information of the step-0 factors. Λ_N is the frontier's
+// marginal information given every factor so far (exact in the linear case, up to
+// re-linearisation otherwise) at the cost of one small dense elimination per step; its inverse
+// gives the newest keyframe's covariance (and any frontier variable's).
 //
 // Batch: with keep_history, the factors and keyframes that leave the window are kept, and
 // restoreFullProblem() rebuilds one problem with every keyframe and every factor except the
@@ -38,6 +45,7 @@
 #include "proprio/factors/priors.hpp"
 #include "proprio/factors/split_state.hpp"
 #include "proprio/factors/state_manifold.hpp"
+#include "proprio/factors/terrain_factors.hpp"
 
 namespace proprio::smoother {
 
@@ -55,16 +63,24 @@ struct PriorTerm {  ///< a prior (the gauge at the first keyframe)
 struct MarginalTerm {  ///< the prior left by marginalization
   std::unique_ptr<factors::LinearizedPriorFactor> factor;
 };
+struct FootholdTerm {  ///< one stance's contact-point samples of an interval, on its first keyframe
+  std::unique_ptr<factors::FootholdFactor> factor;
+};
+struct TerrainTerm {  ///< between stances: compliance random walk, height continuity, their priors
+  std::unique_ptr<ceres::CostFunction> factor;
+};
 struct GenericTerm {  ///< any other cost function (tests, linear problems)
   std::unique_ptr<ceres::CostFunction> factor;
 };
-using FactorTerm = std::variant<ImuTerm, LegVelocityTerm, PriorTerm, MarginalTerm, GenericTerm>;
+using FactorTerm =
+    std::variant<ImuTerm, LegVelocityTerm, PriorTerm, MarginalTerm, FootholdTerm, TerrainTerm, GenericTerm>;
 
 /// One factor of the graph.
 struct FactorRecord {
   FactorTerm term;
   std::vector<double*> blocks;  ///< the variables of the cost function, in its order
   std::size_t step = 0;         ///< index of the newest keyframe when it was added
+  bool causal_only = false;     ///< dropped by WindowGraph::restoreFullProblem()
   /// What Ceres sees when a block is a split navigation state (null otherwise).
   std::unique_ptr<factors::SplitStateCost> split;
   ceres::ResidualBlockId id = nullptr;
@@ -100,8 +116,16 @@ class WindowGraph {
   /// to Ceres as (q, e). Returns its storage (stable until the graph is destroyed).
   double* addKeyframe(double t, const factors::TangentManifold* manifold, const double* initial, bool split_state);
 
+  /// Adds an auxiliary variable (`initial`: manifold->AmbientSize() values), anchored to the
+  /// newest keyframe. Returns its storage (stable until the graph is destroyed).
+  double* addVariable(const factors::TangentManifold* manifold, const double* initial);
+  /// Anchors an auxiliary variable to a keyframe of the window: it is marginalized with it.
+  void setAnchor(double* variable, const double* keyframe);
+
   /// Adds a factor on `blocks` (variables of this graph), tagged with the current step.
-  FactorRecord& addFactor(FactorTerm term, std::vector<double*> blocks);
+  /// causal_only: a factor restoreFullProblem() drops (a stand-in for information the batch
+  /// problem holds as factors of its own).
+  FactorRecord& addFactor(FactorTerm term, std::vector<double*> blocks, bool causal_only = false);
 
   /// Solves the current problem.
   SolveSummary solve(const SolveOptions& options);
@@ -109,12 +133,21 @@ class WindowGraph {
   /// Marginalizes the oldest keyframe (see the top of the file). Requires two keyframes or more.
   void marginalizeOldest();
 
-  /// Updates the newest keyframe's recursive information (see the top) with the current step's
+  /// Updates the frontier's recursive information (see the top) with the current step's
   /// factors; false (unchanged) when they do not give a positive-definite information.
   bool updateRecursiveInformation();
-  /// Λ of the newest keyframe (tangent size square) and its inverse (the covariance).
-  const Eigen::MatrixXd& newestInformation() const { return newest_info_; }
+  /// The newest keyframe's covariance (tangent size square) from the frontier's information.
   const Eigen::MatrixXd& newestCovariance() const { return newest_cov_; }
+  /// The covariance of a frontier variable (tangent size square), or an empty matrix.
+  Eigen::MatrixXd frontierCovariance(const double* block) const;
+
+  /// Auxiliary variables that left the window since the last call (their values then; fixed-lag
+  /// and batch alike), oldest first.
+  struct RetiredAux {
+    const double* block;
+    std::vector<double> x;
+  };
+  std::vector<RetiredAux> takeRetiredAux();
 
   /// Batch: one problem with every keyframe and every non-marginal factor (keep_history).
   void restoreFullProblem();
@@ -145,6 +178,8 @@ class WindowGraph {
     std::unique_ptr<double[]> data;
     const factors::TangentManifold* manifold = nullptr;
     bool split = false;
+    bool keyframe = true;
+    const double* anchor = nullptr;  ///< auxiliary: the keyframe it is marginalized with
   };
   void addToProblem(Variable& v);
   void addToProblem(FactorRecord& f);
@@ -155,14 +190,22 @@ class WindowGraph {
   std::unique_ptr<ceres::Problem> problem_;
   std::unordered_map<const double*, const Variable*> variables_;  // every variable, by its storage
   std::deque<std::unique_ptr<Variable>> window_;
+  std::vector<std::unique_ptr<Variable>> aux_;            // auxiliary variables in the window
   std::vector<std::unique_ptr<Variable>> history_;        // batch: keyframes that left the window
+  std::vector<std::unique_ptr<Variable>> aux_history_;    // batch: auxiliary variables that left it
+  std::vector<RetiredAux> retired_aux_;
+  std::vector<std::unique_ptr<Variable>> graveyard_;     // fixed-lag: retired, freed after the next recursion
   std::vector<std::unique_ptr<FactorRecord>> factors_;
   std::vector<std::unique_ptr<FactorRecord>> archive_;    // batch: factors that left the window
   std::vector<Retired> retired_;
   factors::QuaternionManifold quat_manifold_;
   std::size_t step_ = 0;  // index of the newest keyframe
   long long marginalizations_ = 0;
-  Eigen::MatrixXd newest_info_, newest_cov_;
+  std::vector<double*> frontier_;     // the frontier's variables (newest keyframe first)
+  std::vector<int> frontier_sizes_;   // their tangent sizes
+  Eigen::MatrixXd frontier_info_;     // their information
+  Eigen::MatrixXd frontier_cov_;      // its inverse
+  Eigen::MatrixXd newest_cov_;
 };
 
 /// Throws std::runtime_error with a clear message when Ceres was built without SuiteSparse.

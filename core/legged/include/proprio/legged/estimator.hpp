@@ -52,6 +52,23 @@ struct LeggedEstimate {
   std::span<const LegEstimate> legs;  ///< model leg order; storage owned by the estimator
 };
 
+/// What a terrain-aware estimator believes about one stance of one foot (one row of
+/// terrain.csv): where the foot stood, how stiff the ground was.
+struct StanceEstimate {
+  int leg = -1;                 ///< model leg index
+  long long id = -1;            ///< stance id (increasing over the run, all legs)
+  double t_touchdown = 0.0;     ///< [s]
+  double t_liftoff = 0.0;       ///< last contact sample [s]
+  Vec3 foothold_w = Vec3::Zero();  ///< unloaded surface point under the foot, world [m]
+  double var_foothold_z = 0.0;  ///< its height variance [m^2] (0 when not estimated)
+  double stiffness = 0.0;       ///< k of the compliance law [N/m^n]
+  double damping = 0.0;         ///< c [N s/m^(n+1)]
+  double mean_load_n = 0.0;     ///< mean vertical GRF over the contact samples [N]
+  double secant_stiffness = 0.0;  ///< F / d_static(F) at mean_load_n [N/m]
+  double max_sinkage_m = 0.0;   ///< largest sinkage of the law over the stance [m]
+  int samples = 0;              ///< contact samples
+};
+
 /// Which parts of LeggedEstimate an estimator fills (fixed for a run).
 struct EstimateLayout {
   std::string estimator;           ///< "filter", "smoother", "batch", ...
@@ -69,6 +86,8 @@ class EstimateSink {
   virtual ~EstimateSink() = default;
   virtual void begin(const EstimateLayout& layout) = 0;
   virtual void write(const LeggedEstimate& estimate) = 0;
+  /// A stance a terrain-aware estimator has finished estimating (in the order it finishes them).
+  virtual void writeStance(const StanceEstimate& stance) { (void)stance; }
   /// After the last write.
   virtual void end() {}
 };
@@ -80,7 +99,10 @@ class EstimateRecorder final : public EstimateSink {
     layout_ = layout;
     estimates_.clear();
     legs_.clear();
+    stances_.clear();
   }
+  void writeStance(const StanceEstimate& s) override { stances_.push_back(s); }
+  const std::vector<StanceEstimate>& stances() const { return stances_; }
   void write(const LeggedEstimate& e) override {
     estimates_.push_back(e);
     estimates_.back().legs = {};
@@ -101,6 +123,7 @@ class EstimateRecorder final : public EstimateSink {
   EstimateLayout layout_;
   std::vector<LeggedEstimate> estimates_;
   std::vector<LegEstimate> legs_;
+  std::vector<StanceEstimate> stances_;
   std::size_t num_legs_ = 0;
 };
 
@@ -122,6 +145,9 @@ class Estimator {
   virtual bool outputsAtFinish() const { return false; }
   /// Ends the run; an estimator with outputsAtFinish() writes every output estimate to `sink`.
   virtual void finish(EstimateSink* sink) { (void)sink; }
+  /// Hands the stances finished since the last call to `sink` (terrain-aware estimators; called
+  /// after every accepted update and after finish()).
+  virtual void flushStances(EstimateSink& sink) { (void)sink; }
   virtual EstimatorStatistics statistics() const = 0;
   /// The number of rejected measurements and faults (for a one-line summary).
   virtual long long rejectedMeasurements() const = 0;
@@ -139,8 +165,10 @@ long long runEstimator(Estimator& estimator, LeggedSample& sample, NextSample&& 
     if (!estimator.update(sample)) continue;
     ++accepted;
     if (streaming) sink.write(estimator.estimate());
+    estimator.flushStances(sink);
   }
   estimator.finish(&sink);
+  estimator.flushStances(sink);
   sink.end();
   return accepted;
 }

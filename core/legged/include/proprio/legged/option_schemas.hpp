@@ -8,7 +8,10 @@
 #include "proprio/legged/contact.hpp"
 #include "proprio/legged/imu_front_end.hpp"
 #include "proprio/legged/initial_state.hpp"
+#include "proprio/legged/compliance.hpp"
 #include "proprio/legged/soft_contact.hpp"
+#include "proprio/legged/stance.hpp"
+#include "proprio/legged/terrain_map.hpp"
 
 namespace proprio::legged {
 
@@ -20,5 +23,10 @@ std::vector<config::OptionEntry> contactSchema(ContactOptions& o);
 std::vector<config::OptionEntry> softContactSchema(SoftContactOptions& o);
 /// attitude, rpy, gyro_bias, position, velocity.
 std::vector<config::OptionEntry> initialStateSchema(InitialStateOptions& o);
+/// The terrain section shared by the terrain-aware estimators: enabled, law, exponent,
+/// merge_gap_s, height: {...}, then the estimator's own `extra` keys.
+std::vector<config::OptionEntry> terrainSchema(bool& enabled, ComplianceOptions& compliance,
+                                               TerrainHeightOptions& height, StanceOptions& stance,
+                                               std::vector<config::OptionEntry> extra);
 
 }  // namespace proprio::legged
