@@ -5,6 +5,7 @@ proprio_library(NAME filter
     src/attitude_observer.cpp
     src/xkf.cpp
     src/ltv_kf.cpp
+    src/terrain_kf.cpp
     src/proprio_filter.cpp
     src/options_yaml.cpp
   DEPS proprio::legged)

@@ -60,8 +60,9 @@ FootholdFactor::FootholdFactor(const FootholdFactorOptions& options, std::shared
   set_num_residuals(0);
 }
 
-void FootholdFactor::addSample(double tau, const PreintegratedDeltas& d, const Vec3& p_b_foot, std::size_t force_index) {
-  samples_.push_back(Sample{tau, d.dR, d.dp, d.JRg, d.Jpg, d.Jpa, p_b_foot, force_index});
+void FootholdFactor::addSample(double tau, const PreintegratedDeltas& d, const Vec3& p_b_foot, const Vec3& rolling,
+                               std::size_t force_index) {
+  samples_.push_back(Sample{tau, d.dR, d.dp, d.JRg, d.Jpg, d.Jpa, p_b_foot, rolling, force_index});
 }
 
 void FootholdFactor::finalize() { set_num_residuals(3 * static_cast<int>(samples_.size())); }
@@ -87,7 +88,7 @@ void FootholdFactor::evaluateTangent(const double* xi, const double* s, double* 
     const Vec3 u = dp + dR * sm.p_b_foot;
     const legged::SinkageState& d = sinkage_->at(sm.n, theta);
     const Vec3 c = pi + vi * sm.tau + 0.5 * g_w_ * sm.tau * sm.tau + Ri * u;
-    Eigen::Map<Vec3>(e_out + row) = c - f + Vec3(0.0, 0.0, d.d);
+    Eigen::Map<Vec3>(e_out + row) = c - f + Vec3(0.0, 0.0, d.d) - sm.rolling;
     if (J_i) {
       Ji.block<3, 3>(row, kDTheta) = -Ri * skew(u);
       Ji.block<3, 3>(row, kDP) = Mat3::Identity();

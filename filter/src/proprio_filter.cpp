@@ -1,5 +1,6 @@
 #include "proprio/filter/proprio_filter.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -30,6 +31,11 @@ void FilterOptions::validate() const {
   nlo.validate();
   xkf.validate();
   kf.validate();
+  if (terrain.enabled) {
+    terrain.TerrainKfOptions::validate();
+    terrain.stance.validate();
+    require(std::isfinite(terrain.sample_rate_hz) && terrain.sample_rate_hz > 0.0, "terrain.sample_rate_hz must be > 0 [Hz]");
+  }
 }
 
 ProprioFilter::ProprioFilter(std::shared_ptr<const RobotModel> model, const ImuExtrinsics& mount,
@@ -47,8 +53,15 @@ ProprioFilter::ProprioFilter(std::shared_ptr<const RobotModel> model, const ImuE
       xkf_(options.xkf, -options.gravity_w, options.gravity_w.norm()),
       kf_(options.kf),
       stance_(new bool[static_cast<std::size_t>(model_->numLegs())]()),
+      tracker_(model_->numLegs(), options.terrain.stance),
+      leg_terrain_(static_cast<std::size_t>(model_->numLegs())),
       leg_estimates_(static_cast<std::size_t>(model_->numLegs())) {
   estimate_.legs = leg_estimates_;
+  if (options_.terrain.enabled) {
+    tkf_ = std::make_unique<TerrainKalmanFilter>(model_->numLegs(), options_.terrain, options_.kf.initial_position_sigma,
+                                                 options_.kf.initial_velocity_sigma, options_.kf.acc_noise_density);
+    finished_.reserve(static_cast<std::size_t>(4 * model_->numLegs()));
+  }
 }
 
 void ProprioFilter::setInitialState(const legged::InitialState& state) {
@@ -73,10 +86,10 @@ void ProprioFilter::initialize(const legged::LeggedSample& in) {
   const Mat3 R0 = has_initial_state_ ? initial_state_.R_w_b : legged::initialAttitude(options_.init, f_b_, up_w_);
   nlo_.reset(R0, bias_b);
   xkf_.reset(R0, bias_b);
-  if (has_initial_state_)
-    kf_.reset(initial_state_.p_w_b, initial_state_.v_w_b);
-  else
-    kf_.reset(options_.init.position, options_.init.velocity);
+  const Vec3 p0 = has_initial_state_ ? initial_state_.p_w_b : options_.init.position;
+  const Vec3 v0 = has_initial_state_ ? initial_state_.v_w_b : options_.init.velocity;
+  kf_.reset(p0, v0);
+  if (tkf_) tkf_->reset(p0, v0);
   R_w_b_ = R0;
   bias_b_ = bias_b;
   initialized_ = true;
@@ -145,7 +158,13 @@ bool ProprioFilter::update(const legged::LeggedSample& in) {
     v_lo_prev_valid_ = legodom_.valid();
   }
 
-  // 5. LTV KF: u = R f + g, z = R v_LO.
+  // 5. LTV KF: u = R f + g, z = R v_LO (terrain-aware: footholds and the contact points instead).
+  if (tkf_) {
+    tkf_->predict(R_w_b_ * f_b_ + options_.gravity_w, dt);
+    terrainStage(in, dt);
+    ++stats_.samples;
+    return true;
+  }
   kf_.predict(R_w_b_ * f_b_ + options_.gravity_w, dt);
   if (legodom_.valid()) {
     const Mat3 R_z = kf_.legOdometryCovariance(dt);
@@ -160,9 +179,79 @@ bool ProprioFilter::update(const legged::LeggedSample& in) {
   return true;
 }
 
+void ProprioFilter::terrainStage(const legged::LeggedSample& in, double dt) {
+  TerrainKalmanFilter& kf = *tkf_;
+  const int nl = model_->numLegs();
+  tracker_.update(in.t, stance_.get());
+  const double bin_s = 1.0 / options_.terrain.sample_rate_hz;
+  for (int l = 0; l < nl; ++l) {
+    const auto lu = static_cast<std::size_t>(l);
+    const legged::StanceState& ts = tracker_.leg(l);
+    LegTerrain& lt = leg_terrain_[lu];
+    const double force_z = (R_w_b_ * contact_.leg(l).F_b_foot).z();
+    const Vec3 m_w = R_w_b_ * kin_.footPosition(l);
+    if (ts.liftoff && kf.inStance(l)) {
+      // The stance ends: its estimate out, its foothold into the terrain map.
+      legged::StanceEstimate e;
+      e.leg = l;
+      e.id = ts.ended_id;
+      e.t_touchdown = kf.touchdownTime(l);
+      e.t_liftoff = lt.t_last_contact;
+      e.foothold_w = kf.foothold(l);
+      e.var_foothold_z = kf.varFootholdZ(l);
+      const legged::ComplianceParams th = kf.compliance(l);
+      e.stiffness = th.k();
+      e.damping = th.c();
+      e.samples = lt.contact_samples;
+      e.mean_load_n = lt.contact_samples > 0 ? lt.load_sum / lt.contact_samples : 0.0;
+      e.secant_stiffness = legged::secantStiffness(e.mean_load_n, th, options_.terrain.compliance);
+      e.max_sinkage_m = lt.max_sinkage;
+      if (finished_.size() < finished_.capacity()) finished_.push_back(e);
+      kf.liftoff(l, map_);
+      ++stats_.stances;
+    }
+    if (ts.touchdown) {
+      kf.touchdown(l, in.t, position() + m_w, force_z, map_, ts.id);
+      lt = LegTerrain{};
+      lt.R_w_foot_td = R_w_b_ * kin_.footRotation(l);
+      lt.t_last_contact = in.t;
+    } else if (ts.in_stance && kf.inStance(l)) {
+      lt.bin_force += force_z;
+      lt.bin_dt += dt;
+      ++lt.bin_n;
+      if (lt.bin_dt >= bin_s - 1e-9) {
+        // A closed bin: the law's step, then (in contact) the contact point.
+        kf.sinkageStep(l, lt.bin_force / lt.bin_n, lt.bin_dt);
+        lt.bin_force = lt.bin_dt = 0.0;
+        lt.bin_n = 0;
+        lt.max_sinkage = std::max(lt.max_sinkage, kf.sinkage(l));
+        if (ts.contact) {
+          const Vec3 rolling = legged::rollingDisplacement(lt.R_w_foot_td, R_w_b_ * kin_.footRotation(l),
+                                                           model_->leg(l).foot_radius);
+          kf.updateContact(l, m_w - rolling);
+          ++stats_.contact_updates;
+        }
+      }
+    }
+    if (ts.contact) {
+      lt.load_sum += std::max(force_z, 0.0);
+      ++lt.contact_samples;
+      lt.t_last_contact = in.t;
+    }
+  }
+  stats_.height_priors = kf.heightPriors();
+  stats_.height_rejected = kf.heightRejected();
+}
+
+void ProprioFilter::flushStances(legged::EstimateSink& sink) {
+  for (const auto& s : finished_) sink.writeStance(s);
+  finished_.clear();
+}
+
 legged::EstimateLayout ProprioFilter::layout() const {
   legged::EstimateLayout l;
-  l.estimator = "filter";
+  l.estimator = tkf_ ? "filter_terrain" : "filter";
+  l.terrain = tkf_ != nullptr;
   for (const Leg& leg : model_->legs()) l.feet.push_back(leg.name);
   l.covariance = true;
   return l;
@@ -190,6 +279,14 @@ const legged::LeggedEstimate& ProprioFilter::estimate() const {
     legged::LegEstimate& le = leg_estimates_[static_cast<std::size_t>(l)];
     le.contact = c.alpha;
     le.force_norm = c.force_norm;
+    if (tkf_ && tkf_->inStance(l)) {
+      le.stiffness = tkf_->compliance(l).k();
+      le.sinkage = tkf_->sinkage(l);
+      le.foothold_w = tkf_->foothold(l);
+    } else if (tkf_) {
+      le.stiffness = le.sinkage = legged::kNotEstimated;
+      le.foothold_w = Vec3::Constant(legged::kNotEstimated);
+    }
   }
   return e;
 }
@@ -197,7 +294,7 @@ const legged::LeggedEstimate& ProprioFilter::estimate() const {
 legged::EstimatorStatistics ProprioFilter::statistics() const {
   const FilterStats& s = stats_;
   const auto d = [](long long v) { return static_cast<double>(v); };
-  return {{"samples", d(s.samples)},
+  legged::EstimatorStatistics out{{"samples", d(s.samples)},
           {"rejected_samples", d(s.rejected_samples)},
           {"time_gaps", d(s.time_gaps)},
           {"nlo_gravity_rejected", d(s.nlo_gravity_rejected)},
@@ -208,6 +305,13 @@ legged::EstimatorStatistics ProprioFilter::statistics() const {
           {"legodom_rejected", d(s.legodom_rejected)},
           {"contact_threshold_n", contact_.epsilon()},
           {"rejected_measurements", d(rejectedMeasurements())}};
+  if (tkf_) {
+    out.emplace_back("stances", d(s.stances));
+    out.emplace_back("contact_updates", d(s.contact_updates));
+    out.emplace_back("height_priors", d(s.height_priors));
+    out.emplace_back("height_rejected", d(s.height_rejected));
+  }
+  return out;
 }
 
 long long ProprioFilter::rejectedMeasurements() const {

@@ -404,6 +404,7 @@ void FactorGraphSmoother::openStance(int leg, const NavBiasState& est, double fo
   st->leg = leg;
   st->t_touchdown = t;
   st->t_last = t;
+  st->R_w_foot_td = est.R_w_b * kin_.footRotation(leg);
   st->sinkage = std::make_shared<factors::StanceSinkage>(o.compliance, 1.0 / o.sample_rate_hz);
   st->sinkage->reserve(static_cast<std::size_t>(2.0 * o.sample_rate_hz));
   // Initial value: the compliance of the leg's last stance (or the prior), the foothold where the
@@ -546,7 +547,11 @@ void FactorGraphSmoother::terrainStage(const legged::LeggedSample& in, const Nav
         st->t_last = in.t;
         st->load_sum += std::max(force_z, 0.0);
         ++st->contact_samples;
-        if (closed) interval_.addFootholdSample(st->id, st->sinkage, o.foothold, kin_.footPosition(l), n);
+        if (closed) {
+          const Vec3 rolling = legged::rollingDisplacement(st->R_w_foot_td, est.R_w_b * kin_.footRotation(l),
+                                                           model_->leg(l).foot_radius);
+          interval_.addFootholdSample(st->id, st->sinkage, o.foothold, kin_.footPosition(l), rolling, n);
+        }
       }
       if (st->block != nullptr) {
         legged::ComplianceParams theta;

@@ -90,6 +90,24 @@ SinkageState sinkageStep(const SinkageState& prev, double force_n, double dt, co
   return out;
 }
 
+SinkagePartials sinkagePartials(double d_prev, double force_n, double dt, const ComplianceParams& theta,
+                                const ComplianceOptions& options) {
+  // sinkageStep's sensitivities with the previous ones set to zero are the partials in theta; with
+  // ∂d_prev/∂log k = 1 (and ∂/∂log c = 0) they add ∂g/∂d_prev.
+  SinkageState prev;
+  prev.d = d_prev;
+  const SinkageState a = sinkageStep(prev, force_n, dt, theta, options);
+  SinkagePartials out;
+  out.d = a.d;
+  out.dd_dlogk = a.dd_dlogk;
+  out.dd_dlogc = a.dd_dlogc;
+  if (d_prev > 0.0 && a.d > 0.0) {
+    prev.dd_dlogk = 1.0;
+    out.dd_ddprev = sinkageStep(prev, force_n, dt, theta, options).dd_dlogk - a.dd_dlogk;
+  }
+  return out;
+}
+
 SinkageState staticSinkage(double force_n, const ComplianceParams& theta, const ComplianceOptions& options) {
   SinkageState s;
   const double F = std::max(force_n, 0.0);

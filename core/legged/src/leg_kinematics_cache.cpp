@@ -42,6 +42,19 @@ void LegKinematicsCache::update(const LegVectorRef& q) {
   }
 }
 
+Mat3 LegKinematicsCache::footRotation(int leg) const {
+  const auto k = static_cast<std::size_t>(leg);
+  const Leg& l = model_->leg(leg);
+  const Slot& s = slots_[k];
+  if (!s.fast) return ws_[k].R_b_i[static_cast<std::size_t>(s.dof - 1)] * l.T_last_foot.linear();
+  for (const Pair& pr : pairs_) {
+    if (pr.leg_a != leg && pr.leg_b != leg) continue;
+    const int lane = pr.leg_a == leg ? 0 : 1;
+    return pr.fk.R_prev[0].lane(lane) * pr.fk.R_prev[1].lane(lane) * pr.fk.R_prev[2].lane(lane) * l.T_last_foot.linear();
+  }
+  return Mat3::Identity();
+}
+
 void LegKinematicsCache::updateDynamics(const LegVectorRef& qd, const LegVectorRef& tau, const Vec3& omega_b,
                                         const Vec3& g_b) {
   for (const Pair& pr : pairs_) {

@@ -51,4 +51,17 @@ const MapFoothold* TerrainMap::nearest(const Vec3& p_w, double radius_m, double 
   return best;
 }
 
+const MapFoothold* TerrainMap::earliest(const Vec3& p_w, double radius_m, double t_min, double t_max,
+                                        long long exclude_id) const {
+  const MapFoothold* best = nullptr;
+  const double r2 = radius_m * radius_m;
+  for (std::size_t i = 0; i < count_; ++i) {
+    const MapFoothold& f = ring_[i];
+    if (f.id == exclude_id || f.t > t_max || f.t < t_min) continue;
+    if ((f.p_w.head<2>() - p_w.head<2>()).squaredNorm() > r2) continue;
+    if (best == nullptr || f.t < best->t) best = &f;
+  }
+  return best;
+}
+
 }  // namespace proprio::legged

@@ -10,10 +10,12 @@
 // FootholdFactor, per stance and keyframe interval: for every sample k of the interval at which
 // the leg is in contact, with the state at t_k predicted from keyframe i through the
 // preintegration (tau_k = t_k - t_i, bias-corrected deltas ΔR_k, Δp_k, imu_preintegration.hpp):
-//   c_k = p_i + v_i tau_k + ½ g_w tau_k² + R_i (Δp_k + ΔR_k p_b_foot,k)      (kinematic contact point)
-//   e_k = c_k - (f - d_k e_z)                                                  (3, world)
+//   c_k = p_i + v_i tau_k + ½ g_w tau_k² + R_i (Δp_k + ΔR_k p_b_foot,k)      (kinematic foot centre)
+//   e_k = c_k - (f - d_k e_z + o_k)                                            (3, world)
 //   r_k = ρ-corrected( e_k / sigma )
-// where d_k is the sinkage under the stance's measured vertical force history up to sample k
+// where o_k is the foot's rolling since touchdown (legged/compliance.hpp rollingDisplacement, from
+// the kinematics and the estimate's attitude when the sample was taken, held as data) and d_k is
+// the sinkage under the stance's measured vertical force history up to sample k
 // (StanceSinkage: the force binned at the law's step, initial condition the static sinkage under
 // the touchdown force; contact-point samples are taken where a bin closes). Jacobians (tangent
 // of keyframe i [δθ δp δv δb_g δb_a], u = Δp_k + ΔR_k p_b_foot,k):
@@ -98,6 +100,7 @@ class FootholdFactor final : public ceres::CostFunction {
     Vec3 dp;        ///< Δp_k about b̄ [m]
     Mat3 JRg, Jpg, Jpa;
     Vec3 p_b_foot;  ///< FK of the sample's joint angles [m]
+    Vec3 rolling;   ///< o_k: the foot centre's rolling since touchdown, world [m]
     std::size_t n;  ///< the stance's force bin that ends at this sample
   };
 
@@ -105,7 +108,8 @@ class FootholdFactor final : public ceres::CostFunction {
                  const Vec3& b_g_lin, const Vec3& b_a_lin);
   void reserve(std::size_t n) { samples_.reserve(n); }
   /// Adds a sample; call finalize() once after the last one (sets the residual count).
-  void addSample(double tau, const PreintegratedDeltas& d, const Vec3& p_b_foot, std::size_t force_index);
+  void addSample(double tau, const PreintegratedDeltas& d, const Vec3& p_b_foot, const Vec3& rolling,
+                 std::size_t force_index);
   void finalize();
   std::size_t numSamples() const { return samples_.size(); }
   /// Parameter blocks: keyframe i (16), stance (5).

@@ -21,6 +21,7 @@
 #include "proprio/core/robot_model.hpp"
 #include "proprio/filter/attitude_observer.hpp"
 #include "proprio/filter/ltv_kf.hpp"
+#include "proprio/filter/terrain_kf.hpp"
 #include "proprio/filter/xkf.hpp"
 #include "proprio/legged/contact.hpp"
 #include "proprio/legged/estimator.hpp"
@@ -28,6 +29,8 @@
 #include "proprio/legged/initial_state.hpp"
 #include "proprio/legged/leg_odometry.hpp"
 #include "proprio/legged/sample.hpp"
+#include "proprio/legged/stance.hpp"
+#include "proprio/legged/terrain_map.hpp"
 
 namespace proprio::filter {
 
@@ -56,6 +59,17 @@ struct FilterOptions {
   XkfOptions xkf;
   LtvKfOptions kf;
 
+  /// The terrain-aware variant (off: the paper's filter, unchanged): the LTV KF becomes
+  /// TerrainKalmanFilter (terrain_kf.hpp, docs/terrain.md), with footholds, the ground's
+  /// compliance per leg and terrain height continuity; the leg-odometry velocity updates are
+  /// replaced by contact-point updates.
+  struct Terrain : TerrainKfOptions {
+    bool enabled = false;
+    legged::StanceOptions stance;  ///< stance segmentation of the contact flags
+    /// Contact-point updates per second and foot, and the law's integration rate [Hz], > 0.
+    double sample_rate_hz = 100.0;
+  } terrain;
+
   /// Throws InputError(kBadOption) naming the field.
   void validate() const;
 };
@@ -71,6 +85,10 @@ struct FilterStats {
   long long legodom_missing = 0;    ///< samples with n_s = 0 (no leg-odometry measurement)
   long long legodom_rejected = 0;   ///< leg-odometry updates gated out by the KF
   long long legodom_updates = 0;
+  long long stances = 0;            ///< terrain-aware: stances estimated
+  long long contact_updates = 0;    ///< terrain-aware: contact-point updates
+  long long height_priors = 0;      ///< terrain-aware: footholds tied to an earlier one
+  long long height_rejected = 0;    ///< terrain-aware: height priors a real step rejected
 };
 
 class ProprioFilter final : public legged::Estimator {
@@ -94,12 +112,15 @@ class ProprioFilter final : public legged::Estimator {
   const legged::LeggedEstimate& estimate() const override;
   legged::EstimatorStatistics statistics() const override;
   long long rejectedMeasurements() const override;
+  void flushStances(legged::EstimateSink& sink) override;
+  /// The terrain-aware KF (null for the paper's filter).
+  const TerrainKalmanFilter* terrainKf() const { return tkf_.get(); }
 
   bool initialized() const { return initialized_; }
   double time() const { return t_; }
   const Mat3& rotation() const { return R_w_b_; }  ///< R_w_b (XKF, or NLO when the XKF is off)
-  Vec3 position() const { return kf_.position(); }
-  Vec3 velocity() const { return kf_.velocity(); }
+  Vec3 position() const { return tkf_ ? tkf_->position() : kf_.position(); }
+  Vec3 velocity() const { return tkf_ ? tkf_->velocity() : kf_.velocity(); }
   /// Gyro bias, IMU frame [rad/s] (the observers estimate it in the base frame).
   Vec3 gyroBiasImu() const { return mount_.R_b_imu.transpose() * bias_b_; }
   const Vec3& gyroBiasBase() const { return bias_b_; }
@@ -109,8 +130,8 @@ class ProprioFilter final : public legged::Estimator {
 
   /// Covariance diagonals: position [m^2], velocity [m^2/s^2] (KF); attitude [rad^2] and gyro
   /// bias [rad^2/s^2] (XKF, base frame; zero when the XKF is off).
-  Vec3 varPosition() const { return kf_.covariance().diagonal().head<3>(); }
-  Vec3 varVelocity() const { return kf_.covariance().diagonal().tail<3>(); }
+  Vec3 varPosition() const { return tkf_ ? tkf_->varPosition() : Vec3(kf_.covariance().diagonal().head<3>()); }
+  Vec3 varVelocity() const { return tkf_ ? tkf_->varVelocity() : Vec3(kf_.covariance().diagonal().tail<3>()); }
   Vec3 varAttitude() const;
   Vec3 varGyroBias() const;
 
@@ -126,6 +147,7 @@ class ProprioFilter final : public legged::Estimator {
  private:
   void initialize(const legged::LeggedSample& in);
   void legStage(const legged::LeggedSample& in);
+  void terrainStage(const legged::LeggedSample& in, double dt);
 
   std::shared_ptr<const RobotModel> model_;
   ImuExtrinsics mount_;
@@ -153,6 +175,21 @@ class ProprioFilter final : public legged::Estimator {
   bool v_lo_prev_valid_ = false;
   Vec3 a_lo_b_ = Vec3::Zero();  ///< low-passed base acceleration from leg odometry [m/s^2]
   FilterStats stats_;
+  // Terrain-aware variant.
+  std::unique_ptr<TerrainKalmanFilter> tkf_;
+  legged::StanceTracker tracker_;
+  legged::TerrainMap map_;
+  struct LegTerrain {
+    double bin_force = 0.0, bin_dt = 0.0;  ///< the force bin being filled
+    int bin_n = 0;
+    double load_sum = 0.0;                 ///< over the stance's contact samples [N]
+    int contact_samples = 0;
+    double max_sinkage = 0.0;
+    double t_last_contact = 0.0;
+    Mat3 R_w_foot_td = Mat3::Identity();
+  };
+  std::vector<LegTerrain> leg_terrain_;
+  std::vector<legged::StanceEstimate> finished_;  ///< reserved: flushed after every update
   mutable legged::LeggedEstimate estimate_;
   mutable std::vector<legged::LegEstimate> leg_estimates_;
 };

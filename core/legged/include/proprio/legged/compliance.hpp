@@ -28,6 +28,8 @@
 
 #include <cmath>
 
+#include "proprio/core/so3.hpp"
+
 namespace proprio::legged {
 
 enum class ComplianceLaw { kKelvinVoigt, kHuntCrossley };
@@ -60,10 +62,30 @@ struct SinkageState {
 SinkageState sinkageStep(const SinkageState& prev, double force_n, double dt, const ComplianceParams& theta,
                          const ComplianceOptions& options);
 
+/// The one-step partials of sinkageStep (what a filter with d and theta in its state needs):
+/// d_next = g(d_prev, theta) and ∂g/∂d_prev, ∂g/∂log k, ∂g/∂log c.
+struct SinkagePartials {
+  double d = 0.0;
+  double dd_ddprev = 0.0;
+  double dd_dlogk = 0.0;
+  double dd_dlogc = 0.0;
+};
+SinkagePartials sinkagePartials(double d_prev, double force_n, double dt, const ComplianceParams& theta,
+                                const ComplianceOptions& options);
+
 /// Quasi-static sinkage under F [N]: (F / k)^(1/n), with its sensitivities (∂/∂log c = 0).
 SinkageState staticSinkage(double force_n, const ComplianceParams& theta, const ComplianceOptions& options);
 
 /// Secant stiffness at a load F > 0 [N/m]: F / d_static(F).
 double secantStiffness(double force_n, const ComplianceParams& theta, const ComplianceOptions& options);
+
+/// Rolling of a spherical foot of radius r on a horizontal surface: without slipping, the foot
+/// centre moves as the foot turns, v_centre = r ω × e_z (ω the foot's world angular velocity), so
+/// that since touchdown it has moved by  r φ × e_z,  φ = Log(R_w_foot(t) R_w_foot(t_td)^T)  (the
+/// foot's rotation since touchdown, world frame). What the contact model adds to the foothold to
+/// predict the foot centre [m], world frame.
+inline Vec3 rollingDisplacement(const Mat3& R_w_foot_touchdown, const Mat3& R_w_foot, double radius_m) {
+  return radius_m * logSO3(R_w_foot * R_w_foot_touchdown.transpose()).cross(Vec3::UnitZ());
+}
 
 }  // namespace proprio::legged

@@ -28,6 +28,9 @@ class LegKinematicsCache {
   void updateDynamics(const LegVectorRef& qd, const LegVectorRef& tau, const Vec3& omega_b, const Vec3& g_b);
 
   const Vec3& footPosition(int leg) const { return slots_[static_cast<std::size_t>(leg)].p; }
+  /// R_b_foot(q): the foot frame's orientation in the base at the q of the last update() (the
+  /// last link's rotation times the fixed foot offset). Computed on demand.
+  Mat3 footRotation(int leg) const;
   /// h_l of the last updateDynamics() [N m] (leg.dof entries).
   const LegVector& biasTorques(int leg) const { return slots_[static_cast<std::size_t>(leg)].h; }
   /// F_b_foot of the last updateDynamics() [N].

@@ -56,6 +56,9 @@ class TerrainMap {
   /// The nearest foothold to p_w (horizontally) within radius, not newer than t_max and not
   /// older than t_min, other than `exclude_id`; nullptr if none.
   const MapFoothold* nearest(const Vec3& p_w, double radius_m, double t_min, double t_max, long long exclude_id) const;
+  /// The earliest foothold within radius of p_w (horizontally), with the same time window and
+  /// exclusion: a spot's first foothold (its reference height); nullptr if none.
+  const MapFoothold* earliest(const Vec3& p_w, double radius_m, double t_min, double t_max, long long exclude_id) const;
   std::size_t size() const { return count_; }
 
  private:
