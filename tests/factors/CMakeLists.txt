@@ -5,5 +5,6 @@ proprio_test(NAME test_factors
     test_preintegration.cpp
     test_factor_jacobians.cpp
     test_marginalization.cpp
+    test_terrain_factors.cpp
   DEPS proprio::factors GTest::gmock
   TIMEOUT 120)

@@ -69,4 +69,38 @@ inline double blockRelativeJacobianError(const ceres::GradientChecker::ProbeResu
   return worst;
 }
 
+/// Central-difference tangent Jacobian of block `b` of a cost function (Plus of `manifold`, or
+/// plain addition when it is null) at `params`, step h; rows = residuals.
+inline RowMajorMatrix centralDifferenceJacobian(const ceres::CostFunction& cost, std::vector<const double*> params,
+                                               std::size_t b, const ceres::Manifold* manifold, double h) {
+  const int m = cost.num_residuals();
+  const int ambient = cost.parameter_block_sizes()[b];
+  const int tangent = manifold ? manifold->TangentSize() : ambient;
+  RowMajorMatrix J(m, tangent);
+  std::vector<double> xp(static_cast<std::size_t>(ambient)), xm(static_cast<std::size_t>(ambient));
+  Eigen::VectorXd rp(m), rm(m), d = Eigen::VectorXd::Zero(tangent);
+  const double* x = params[b];
+  for (int j = 0; j < tangent; ++j) {
+    d.setZero();
+    d[j] = h;
+    if (manifold) {
+      manifold->Plus(x, d.data(), xp.data());
+      d[j] = -h;
+      manifold->Plus(x, d.data(), xm.data());
+    } else {
+      std::copy(x, x + ambient, xp.begin());
+      std::copy(x, x + ambient, xm.begin());
+      xp[static_cast<std::size_t>(j)] += h;
+      xm[static_cast<std::size_t>(j)] -= h;
+    }
+    params[b] = xp.data();
+    cost.Evaluate(params.data(), rp.data(), nullptr);
+    params[b] = xm.data();
+    cost.Evaluate(params.data(), rm.data(), nullptr);
+    params[b] = x;
+    J.col(j) = (rp - rm) / (2.0 * h);
+  }
+  return J;
+}
+
 }  // namespace proprio::factors::test

@@ -5,5 +5,6 @@ proprio_test(NAME test_legged
     test_leg_odometry.cpp
     test_imu_front_end.cpp
     test_compliance.cpp
+    test_terrain_models.cpp
   DEPS proprio::legged proprio_test_helpers
   TIMEOUT 120)

@@ -1,0 +1,93 @@
+// The terrain bookkeeping shared by the terrain-aware estimators: stance segmentation with its
+// merge gap, the terrain map's nearest and earliest footholds, and a spherical foot's rolling.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "proprio/core/error.hpp"
+#include "proprio/legged/compliance.hpp"
+#include "proprio/legged/stance.hpp"
+#include "proprio/legged/terrain_map.hpp"
+
+namespace proprio::legged {
+namespace {
+
+TEST(StanceTracker, ShortDropsDoNotSplitAStanceAndIdsIncrease) {
+  StanceOptions o;
+  o.merge_gap_s = 0.02;
+  StanceTracker tr(2, o);
+  // Leg 0: on from 0.10 s, a 10 ms drop at 0.20 s (chatter), off for good at 0.40 s.
+  // Leg 1: on from 0.30 s.
+  int touchdowns0 = 0, liftoffs0 = 0;
+  long long id0 = -1;
+  for (int k = 0; k <= 500; ++k) {
+    const double t = 1e-3 * k;
+    const bool c0 = t >= 0.10 && t < 0.40 && !(t >= 0.20 && t < 0.21);
+    const bool c1 = t >= 0.30;
+    const bool flags[2] = {c0, c1};
+    tr.update(t, flags);
+    const StanceState& s0 = tr.leg(0);
+    if (s0.touchdown) {
+      ++touchdowns0;
+      id0 = s0.id;
+      EXPECT_NEAR(s0.t_touchdown, 0.10, 1e-12);
+    }
+    if (s0.liftoff) {
+      ++liftoffs0;
+      EXPECT_EQ(s0.ended_id, id0);
+      EXPECT_NEAR(t, 0.40 + 0.02, 1.5e-3);  // closes once the flag has been off for the gap
+      EXPECT_NEAR(s0.t_last_contact, 0.399, 1e-9);
+    }
+    if (t > 0.205 && t < 0.209) {
+      EXPECT_TRUE(s0.in_stance);
+      EXPECT_FALSE(s0.contact);
+    }
+  }
+  EXPECT_EQ(touchdowns0, 1);
+  EXPECT_EQ(liftoffs0, 1);
+  EXPECT_GT(tr.leg(1).id, id0);
+  EXPECT_EQ(tr.stancesStarted(), 2);
+  o.merge_gap_s = -1.0;
+  EXPECT_THROW(o.validate(), InputError);
+}
+
+TEST(TerrainMap, NearestAndEarliestWithinRadiusAndTime) {
+  TerrainMap map(3);
+  map.put({Vec3(0.0, 0.0, 0.10), 1e-4, 1.0, 0, 1});
+  map.put({Vec3(0.02, 0.0, 0.11), 1e-4, 2.0, 0, 2});
+  map.put({Vec3(1.0, 0.0, 0.50), 1e-4, 3.0, 1, 3});
+  const Vec3 q(0.03, 0.0, 0.0);
+  ASSERT_NE(map.nearest(q, 0.1, 0.0, 10.0, -1), nullptr);
+  EXPECT_EQ(map.nearest(q, 0.1, 0.0, 10.0, -1)->id, 2);
+  EXPECT_EQ(map.earliest(q, 0.1, 0.0, 10.0, -1)->id, 1);      // the spot's first foothold
+  EXPECT_EQ(map.nearest(q, 0.1, 0.0, 10.0, 2)->id, 1);        // excluding a stance
+  EXPECT_EQ(map.nearest(q, 0.1, 1.5, 10.0, -1)->id, 2);       // too old
+  EXPECT_EQ(map.nearest(q, 0.005, 0.0, 10.0, -1), nullptr);   // too far
+  map.put({Vec3(0.02, 0.0, 0.12), 1e-4, 2.0, 0, 2});          // the same stance again: updated
+  EXPECT_EQ(map.size(), 3u);
+  EXPECT_DOUBLE_EQ(map.nearest(q, 0.1, 0.0, 10.0, -1)->p_w.z(), 0.12);
+  map.put({Vec3(5.0, 0.0, 0.0), 1e-4, 4.0, 1, 4});            // capacity 3: the oldest slot goes
+  EXPECT_EQ(map.size(), 3u);
+  EXPECT_EQ(map.earliest(q, 0.1, 0.0, 10.0, -1)->id, 2);
+  TerrainHeightOptions h;
+  EXPECT_NEAR(h.variance(0.0), h.sigma0_m * h.sigma0_m, 1e-18);
+  EXPECT_NEAR(h.variance(0.2), h.sigma0_m * h.sigma0_m + std::pow(h.slope_per_m * 0.2, 2), 1e-18);
+  h.radius_m = 0.0;
+  EXPECT_THROW(h.validate(), InputError);
+}
+
+TEST(Rolling, ASphericalFootRollsItsRadiusTimesItsRotation) {
+  // A foot of radius 2 cm pitching by 0.3 rad about world y rolls 6 mm forward (+x); a yaw of the
+  // foot (about z) moves nothing.
+  const Mat3 R0 = rotationFromRollPitchYaw(0.0, 0.2, 0.5);
+  const Mat3 pitch = Eigen::AngleAxisd(0.3, Vec3::UnitY()).toRotationMatrix();
+  const Vec3 d = rollingDisplacement(R0, pitch * R0, 0.02);
+  EXPECT_LT((d - Vec3(0.006, 0.0, 0.0)).norm(), 1e-12);
+  const Mat3 yaw = Eigen::AngleAxisd(0.7, Vec3::UnitZ()).toRotationMatrix();
+  EXPECT_LT(rollingDisplacement(R0, yaw * R0, 0.02).norm(), 1e-15);
+  const Mat3 roll = Eigen::AngleAxisd(-0.1, Vec3::UnitX()).toRotationMatrix();
+  EXPECT_LT((rollingDisplacement(R0, roll * R0, 0.02) - Vec3(0.0, 0.002, 0.0)).norm(), 1e-12);
+}
+
+}  // namespace
+}  // namespace proprio::legged
