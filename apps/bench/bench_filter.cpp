@@ -46,9 +46,11 @@ ImuExtrinsics mountOf(const data::Dataset& ds) {
 
 // The log replayed with time stamps shifted by its length on every pass, so that the filter sees
 // one long, increasing stream.
-void BM_FilterUpdate(benchmark::State& state) {
+void filterUpdate(benchmark::State& state, bool terrain) {
   Log& log = trotLog();
-  filter::ProprioFilter f(log.dataset.robot, mountOf(log.dataset), filter::FilterOptions{});
+  filter::FilterOptions options;
+  options.terrain.enabled = terrain;
+  filter::ProprioFilter f(log.dataset.robot, mountOf(log.dataset), options);
   const double span = log.inputs.back().t - log.inputs.front().t + 1e-3;
   std::size_t k = 0;
   double offset = 0.0;
@@ -66,7 +68,11 @@ void BM_FilterUpdate(benchmark::State& state) {
   state.counters["x_real_time"] =
       benchmark::Counter(static_cast<double>(state.iterations()) * 1e-3, benchmark::Counter::kIsRate);
 }
+void BM_FilterUpdate(benchmark::State& state) { filterUpdate(state, false); }
 BENCHMARK(BM_FilterUpdate);
+/// The terrain-aware variant (filter_terrain), stances flushed to nowhere as a run would.
+void BM_FilterTerrainUpdate(benchmark::State& state) { filterUpdate(state, true); }
+BENCHMARK(BM_FilterTerrainUpdate);
 
 void BM_ContactDetector(benchmark::State& state) {
   const Log& log = trotLog();

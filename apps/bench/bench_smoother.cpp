@@ -51,10 +51,20 @@ double runOnce(const data::Dataset& ds, const smoother::SmootherOptions& o, long
   return static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
 }
 
-void BM_FixedLag(benchmark::State& state) {
-  const data::Dataset& ds = logOf(20.0, sim::Terrain::kRigid);
-  const double duration = ds.imu.t.back() - ds.imu.t.front();
+/// The options of the registered estimators: the smoothers, and their terrain-aware variants
+/// (10 Hz keyframes, apps/proprio/est_smoother.cpp).
+smoother::SmootherOptions optionsOf(smoother::Mode mode, bool terrain) {
   smoother::SmootherOptions o;
+  o.mode = mode;
+  o.terrain.enabled = terrain;
+  if (terrain) o.keyframe_rate_hz = 10.0;
+  return o;
+}
+
+void fixedLag(benchmark::State& state, sim::Terrain terrain, bool terrain_aware) {
+  const data::Dataset& ds = logOf(20.0, terrain);
+  const double duration = ds.imu.t.back() - ds.imu.t.front();
+  const smoother::SmootherOptions o = optionsOf(smoother::Mode::kFixedLag, terrain_aware);
   double cpu = 0.0;
   long long kf = 0;
   for (auto _ : state) {
@@ -66,13 +76,17 @@ void BM_FixedLag(benchmark::State& state) {
   state.counters["x_realtime"] = duration / per_run;
   state.counters["ms_per_keyframe"] = 1e3 * per_run / static_cast<double>(kf);
 }
+void BM_FixedLag(benchmark::State& state) { fixedLag(state, sim::Terrain::kRigid, false); }
 BENCHMARK(BM_FixedLag)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+void BM_FixedLagTerrain(benchmark::State& state) { fixedLag(state, sim::Terrain::kRigid, true); }
+BENCHMARK(BM_FixedLagTerrain)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+void BM_FixedLagTerrainSoft(benchmark::State& state) { fixedLag(state, sim::Terrain::kSoft, true); }
+BENCHMARK(BM_FixedLagTerrainSoft)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
 
-void BM_Batch300(benchmark::State& state) {
+void batch300(benchmark::State& state, bool terrain_aware) {
   const data::Dataset& ds = logOf(300.0, sim::Terrain::kRigid);
   const double duration = ds.imu.t.back() - ds.imu.t.front();
-  smoother::SmootherOptions o;
-  o.mode = smoother::Mode::kBatch;
+  const smoother::SmootherOptions o = optionsOf(smoother::Mode::kBatch, terrain_aware);
   double cpu = 0.0;
   long long kf = 0;
   for (auto _ : state) {
@@ -82,7 +96,10 @@ void BM_Batch300(benchmark::State& state) {
   }
   state.counters["x_realtime"] = duration / (cpu / static_cast<double>(state.iterations()));
 }
+void BM_Batch300(benchmark::State& state) { batch300(state, false); }
 BENCHMARK(BM_Batch300)->UseManualTime()->Unit(benchmark::kSecond)->Iterations(1);
+void BM_Batch300Terrain(benchmark::State& state) { batch300(state, true); }
+BENCHMARK(BM_Batch300Terrain)->UseManualTime()->Unit(benchmark::kSecond)->Iterations(1);
 
 }  // namespace
 

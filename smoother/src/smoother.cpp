@@ -30,6 +30,13 @@ SmootherOptions validated(const SmootherOptions& o) {
 }
 
 NavBiasState unpack(const double* x) { return factors::unpackState(x); }
+
+/// Stances with fewer contact samples do not anchor a later foothold's height.
+constexpr int kMinLinkSamples = 10;
+/// A leg's first stances: the compliance is still being learnt from its prior while they are
+/// estimated, so they do not become a spot's reference height and the window is solved to
+/// convergence meanwhile.
+constexpr int kWarmupStances = 3;
 }  // namespace
 
 FactorGraphSmoother::FactorGraphSmoother(std::shared_ptr<const RobotModel> model, const ImuExtrinsics& mount,
@@ -49,8 +56,10 @@ FactorGraphSmoother::FactorGraphSmoother(std::shared_ptr<const RobotModel> model
   w_leg_.resize(nl);
   legs_.resize(nl);
   open_stance_.assign(nl, -1);
+  still_.assign(nl, 1.0);
   contact_flags_ = std::make_unique<bool[]>(nl);
   last_stance_.assign(nl, -1);
+  leg_stances_.assign(nl, 0);
   last_value_.resize(nl);
   last_force_t_.assign(nl, 0.0);
   estimate_.legs = legs_;
@@ -160,9 +169,17 @@ void FactorGraphSmoother::closeInterval(double t) {
   // Both modes run the causal fixed-lag smoother while streaming (batch: for the per-sample contact
   // model and the initial guesses; its factors are kept for the final solve).
   refreshPreintegrations();
-  solve(options_.solver.max_iterations);
+  // Terrain-aware: while a leg's compliance is still being learnt from its prior (its first
+  // stances), the window is solved to convergence, so that the marginalization does not freeze a
+  // linearisation far from it (the sinkage depends strongly on the stiffness).
+  bool warmup = false;
+  if (options_.terrain.enabled)
+    for (int n : leg_stances_) warmup = warmup || n <= kWarmupStances;
+  solve(warmup ? std::max(options_.solver.max_iterations, 10) : options_.solver.max_iterations);
   // The recursive information before the marginalization: the step's factors are all still there.
-  if (options_.solver.covariance && graph_.updateRecursiveInformation()) {
+  const bool covariance = options_.solver.covariance && graph_.updateRecursiveInformation();
+  if (options_.solver.covariance && !covariance) ++stats_.covariance_failures;
+  if (covariance) {
     const Eigen::VectorXd d = graph_.newestCovariance().diagonal();
     for (int k = 0; k < 5; ++k) newest_var_[k] = d.segment<3>(3 * k);
     for (auto& st : stances_) {
@@ -179,24 +196,29 @@ void FactorGraphSmoother::closeInterval(double t) {
 }
 
 void FactorGraphSmoother::contactStage(const legged::LeggedSample& in, const NavBiasState& est) {
-  // Contact and leg odometry at this sample from the current estimate (shared models).
+  // Contact and each leg's leg-odometry velocity at this sample from the current estimate (the
+  // shared models).
   const Vec3 omega_b = mount_.R_b_imu * (in.gyro - est.b_g);
   const Vec3 g_b = est.R_w_b.transpose() * options_.gravity_w;
   kin_.update(in.q);
   contact_.update(in.t, in.q, in.qd, in.tau, omega_b, g_b, &kin_);
   kin_.updateBaseVelocities(in.qd, omega_b);
+  for (int l = 0; l < model_->numLegs(); ++l) v_leg_[static_cast<std::size_t>(l)] = kin_.baseVelocity(l);
+}
+
+void FactorGraphSmoother::legSampleStage(const NavBiasState& est) {
+  // Soft weights against the IMU-predicted velocity, one combined sample for the interval.
   const Vec3 v_hat_b = est.R_w_b.transpose() * est.v_w_b;
   const double eps = contact_.epsilon();
   int n_stance = 0;
   double max_force_weight = 0.0;
   for (int l = 0; l < model_->numLegs(); ++l) {
     const auto lu = static_cast<std::size_t>(l);
-    v_leg_[lu] = kin_.baseVelocity(l);
     const legged::LegContact& c = contact_.leg(l);
     const double pf = legged::forceContactProbability(c.force_norm, eps, options_.soft_contact);
     const double pc = legged::consistencyProbability((v_leg_[lu] - v_hat_b).norm(), options_.soft_contact);
-    w_leg_[lu] = pf * pc;
-    max_force_weight = std::max(max_force_weight, pf);
+    w_leg_[lu] = pf * pc * (options_.terrain.enabled ? still_[lu] : 1.0);
+    max_force_weight = std::max(max_force_weight, pf * (options_.terrain.enabled ? still_[lu] : 1.0));
     n_stance += c.alpha ? 1 : 0;
     legs_[lu].contact = c.alpha;
     legs_[lu].force_norm = c.force_norm;
@@ -206,9 +228,7 @@ void FactorGraphSmoother::contactStage(const legged::LeggedSample& in, const Nav
   // Batch re-weights from the solution, so it keeps samples whose force part alone is usable.
   const bool keep = options_.mode == Mode::kBatch ? max_force_weight >= options_.min_sample_weight && max_force_weight > 0.0
                                                   : comb.weight >= options_.min_sample_weight && comb.weight > 0.0;
-  if (options_.terrain.enabled) {
-    // Terrain-aware: the contact points replace the leg-velocity factors (terrainStage).
-  } else if (keep) {
+  if (keep) {
     interval_.addLegSample(comb.v_b, comb.weight, max_force_weight);
     ++stats_.legodom_samples;
   } else {
@@ -241,7 +261,8 @@ bool FactorGraphSmoother::update(const legged::LeggedSample& in) {
 
   const NavBiasState est = interval_.predict(newestState());
   contactStage(in, est);
-  if (options_.terrain.enabled) terrainStage(in, est);
+  if (options_.terrain.enabled) terrainStage(in, est);  // also corrects the legs' velocities for the sinkage
+  legSampleStage(est);
   estimate_.t = in.t;
   estimate_.R_w_b = est.R_w_b;
   estimate_.p_w_b = est.p_w_b;
@@ -393,8 +414,6 @@ FactorGraphSmoother::Stance* FactorGraphSmoother::findStance(long long id) {
   return nullptr;
 }
 
-/// Stances with fewer contact samples do not anchor a later foothold's height.
-constexpr int kMinLinkSamples = 10;
 
 void FactorGraphSmoother::openStance(int leg, const NavBiasState& est, double force_z, double t) {
   const auto l = static_cast<std::size_t>(leg);
@@ -402,6 +421,7 @@ void FactorGraphSmoother::openStance(int leg, const NavBiasState& est, double fo
   auto st = std::make_unique<Stance>();
   st->id = tracker_.leg(leg).id;
   st->leg = leg;
+  st->leg_stance_index = leg_stances_[l]++;
   st->t_touchdown = t;
   st->t_last = t;
   st->R_w_foot_td = est.R_w_b * kin_.footRotation(leg);
@@ -485,7 +505,8 @@ void FactorGraphSmoother::addHeightLink(Stance& s) {
     if (o->t_touchdown < s.t_touchdown - h.max_age_s) continue;
     if (o->contact_samples < kMinLinkSamples) continue;  // a touchdown bounce, not a foothold
     const double d2 = (Eigen::Map<const Eigen::Vector2d>(o->block) - f.head<2>()).squaredNorm();
-    if (d2 < same2 && (spot == nullptr || o->t_touchdown < spot->t_touchdown)) spot = o.get();
+    if (d2 < same2 && o->leg_stance_index >= kWarmupStances && (spot == nullptr || o->t_touchdown < spot->t_touchdown))
+      spot = o.get();
     if (d2 <= nearest_d2) {
       nearest_d2 = d2;
       nearest = o.get();
@@ -530,6 +551,7 @@ void FactorGraphSmoother::terrainStage(const legged::LeggedSample& in, const Nav
   for (int l = 0; l < nl; ++l) {
     const auto lu = static_cast<std::size_t>(l);
     const legged::StanceState& ts = tracker_.leg(l);
+    still_[lu] = 0.0;  // no stance (or no law yet): the velocity sample is not used
     // Vertical GRF in the world with the estimated attitude.
     const double force_z = (est.R_w_b * kin_.groundReactionForce(l)).z();
     if (ts.touchdown) openStance(l, est, force_z, in.t);
@@ -560,6 +582,12 @@ void FactorGraphSmoother::terrainStage(const legged::LeggedSample& in, const Nav
         le.stiffness = theta.k();
         le.sinkage = st->sinkage->at(n, theta).d;
         le.foothold_w = Vec3(st->block[0], st->block[1], st->block[2]);
+        // The leg-odometry velocity assumes the foot is still: it is where the ground barely gives
+        // (the law's static sinkage under the current load is small: rigid ground, rubber pads),
+        // not on soft ground (a foot sinking at ḋ reads as the base rising at ḋ). The velocity
+        // sample is weighted by 1 / (1 + (d_static / d_still)^2).
+        const double z = legged::staticSinkage(force_z, theta, o.compliance).d / o.still_sinkage_m;
+        still_[lu] = 1.0 / (1.0 + z * z);
       }
     }
     if (ts.liftoff) {
@@ -631,6 +659,7 @@ legged::EstimatorStatistics FactorGraphSmoother::statistics() const {
           {"stances", d(stats_.stances)},
           {"foothold_samples", d(stats_.foothold_samples)},
           {"height_links", d(stats_.height_links)},
+          {"covariance_failures", d(stats_.covariance_failures)},
           {"contact_threshold_n", contact_.epsilon()},
           {"rejected_measurements", d(rejectedMeasurements())}};
 }

@@ -1,5 +1,6 @@
 #include "proprio/smoother/window_graph.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <stdexcept>
@@ -7,6 +8,20 @@
 #include "proprio/factors/marginalization.hpp"
 
 namespace proprio::smoother {
+
+namespace {
+/// Pseudo-inverse of a symmetric positive semi-definite matrix (directions without information
+/// get none: eigenvalues below 1e-12 of the largest are dropped).
+Eigen::MatrixXd psdPseudoInverse(const Eigen::MatrixXd& A) {
+  if (A.size() == 0) return A;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (A + A.transpose()));
+  const Eigen::VectorXd& l = es.eigenvalues();
+  const double floor = 1e-12 * std::max(l.maxCoeff(), 0.0);
+  Eigen::VectorXd inv(l.size());
+  for (Eigen::Index i = 0; i < l.size(); ++i) inv[i] = l[i] > floor && l[i] > 0.0 ? 1.0 / l[i] : 0.0;
+  return es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+}
+}  // namespace
 
 const ceres::CostFunction* FactorRecord::cost() const {
   return std::visit([](const auto& t) -> const ceres::CostFunction* { return t.factor.get(); }, term);
@@ -126,6 +141,7 @@ FactorRecord& WindowGraph::addFactor(FactorTerm term, std::vector<double*> block
   f->term = std::move(term);
   f->blocks = std::move(blocks);
   f->step = step_;
+  f->sequence = next_sequence_++;
   f->causal_only = causal_only;
   for (double* b : f->blocks)
     if (manifoldOf(b) == nullptr) throw std::logic_error("WindowGraph::addFactor: a block that is not a variable");
@@ -223,7 +239,7 @@ bool WindowGraph::updateRecursiveInformation() {
   const auto inU = [&](const double* b) { return std::find(U.begin(), U.end(), b) != U.end(); };
   std::vector<factors::FactorRef> refs;
   for (const auto& f : factors_) {
-    if (f->step != step_ || f->isMarginal()) continue;
+    if (f->sequence < recursion_sequence_ || f->isMarginal()) continue;  // already in the frontier
     if (std::all_of(f->blocks.begin(), f->blocks.end(), inU)) refs.push_back({f->cost(), nullptr, f->blocks});
   }
   struct ClearGraveyard {
@@ -275,8 +291,7 @@ bool WindowGraph::updateRecursiveInformation() {
       r += live_size[a2];
     }
   }
-  // Eliminate E = U \ N.
-  // Kept in N's order (the new frontier's), eliminated the rest.
+  // Eliminate E = U \ N: kept in N's order (the new frontier's), eliminated the rest.
   std::vector<int> keep_idx, elim_idx;
   for (double* b : N) {
     const auto k = static_cast<std::size_t>(std::find(U.begin(), U.end(), b) - U.begin());
@@ -293,28 +308,37 @@ bool WindowGraph::updateRecursiveInformation() {
   };
   Eigen::MatrixXd info = sub(keep_idx, keep_idx);
   if (!elim_idx.empty()) {
-    const Eigen::MatrixXd Hee = sub(elim_idx, elim_idx);
     const Eigen::MatrixXd Hke = sub(keep_idx, elim_idx);
-    const Eigen::LDLT<Eigen::MatrixXd> ee(0.5 * (Hee + Hee.transpose()));
-    if (ee.info() != Eigen::Success) return false;
-    info -= Hke * ee.solve(Hke.transpose());
+    info -= Hke * psdPseudoInverse(sub(elim_idx, elim_idx)) * Hke.transpose();
   }
   info = 0.5 * (info + info.transpose()).eval();
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(info);
+  if (!info.allFinite()) return false;
+  // The newest keyframe's covariance: the auxiliary variables eliminated from the frontier's
+  // information (a new foothold may still lack information in some directions: a
+  // pseudo-inverse), then the keyframe's block inverted.
+  const int t0 = manifoldOf(N[0])->TangentSize();
+  Eigen::MatrixXd Lk = info.topLeftCorner(t0, t0);
+  const Eigen::Index na = info.rows() - t0;
+  if (na > 0) Lk -= info.topRightCorner(t0, na) * psdPseudoInverse(info.bottomRightCorner(na, na)) * info.bottomLeftCorner(na, t0);
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(0.5 * (Lk + Lk.transpose()));
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
-  Eigen::MatrixXd cov = ldlt.solve(Eigen::MatrixXd::Identity(info.rows(), info.cols()));
+  Eigen::MatrixXd cov = ldlt.solve(Eigen::MatrixXd::Identity(t0, t0));
   if (!cov.allFinite() || cov.diagonal().minCoeff() <= 0.0) return false;
+  recursion_sequence_ = next_sequence_;
   frontier_ = N;
   frontier_sizes_.clear();
   for (double* b : N) frontier_sizes_.push_back(manifoldOf(b)->TangentSize());
   frontier_info_ = std::move(info);
-  frontier_cov_ = std::move(cov);
-  const int t0 = frontier_sizes_[0];
-  newest_cov_ = frontier_cov_.topLeftCorner(t0, t0);
+  frontier_cov_valid_ = false;
+  newest_cov_ = std::move(cov);
   return true;
 }
 
 Eigen::MatrixXd WindowGraph::frontierCovariance(const double* block) const {
+  if (!frontier_cov_valid_) {
+    frontier_cov_ = psdPseudoInverse(frontier_info_);
+    frontier_cov_valid_ = true;
+  }
   int o = 0;
   for (std::size_t k = 0; k < frontier_.size(); ++k) {
     if (frontier_[k] == block) return frontier_cov_.block(o, o, frontier_sizes_[k], frontier_sizes_[k]);

@@ -68,6 +68,8 @@ class StanceSinkage {
   /// Closed bins (0 = the touchdown sample's).
   std::size_t size() const { return force_.size(); }
   double force(std::size_t b) const { return force_[b]; }
+  /// Duration of bin b [s] (0 for the touchdown bin).
+  double duration(std::size_t b) const { return dt_[b]; }
   /// The sinkage at the end of bin b for theta (bin 0: the static sinkage under its force).
   const legged::SinkageState& at(std::size_t b, const legged::ComplianceParams& theta) const;
   const legged::ComplianceOptions& options() const { return options_; }

@@ -81,6 +81,10 @@ struct SmootherOptions {
     /// Contact-point samples per second and foot, and the compliance law's integration rate [Hz], > 0.
     double sample_rate_hz = 100.0;
     factors::FootholdFactorOptions foothold;  ///< per-sample contact-point noise and robust loss
+    /// The leg-velocity samples stay, weighted by 1 / (1 + (d_static / this)^2) with d_static the
+    /// law's static sinkage under the foot's current load: where the ground barely gives (rigid
+    /// ground, rubber pads) the foot is still and the velocity model right [m], > 0.
+    double still_sinkage_m = 0.003;
     double walk_sigma_log_k = 0.2;   ///< random walk of log k from stance to stance [-], > 0
     double walk_sigma_log_c = 0.3;   ///< of log c [-], > 0
     double walk_loss_scale = 2.0;    ///< Cauchy scale of the walk [sigma] (the terrain may change), > 0

@@ -60,6 +60,7 @@ struct SmootherStats {
   long long stances = 0;               ///< terrain-aware: stances (footholds) estimated
   long long foothold_samples = 0;      ///< terrain-aware: contact-point samples in factors
   long long height_links = 0;          ///< terrain-aware: footholds related to an earlier one
+  long long covariance_failures = 0;   ///< recursive covariance updates that failed (covariance held)
   double solve_time_s = 0.0;           ///< wall time inside ceres::Solve [s]
 };
 
@@ -108,6 +109,7 @@ class FactorGraphSmoother final : public legged::Estimator {
   void solve(int max_iterations);
   factors::NavBiasState newestState() const;
   void contactStage(const legged::LeggedSample& in, const factors::NavBiasState& est);
+  void legSampleStage(const factors::NavBiasState& est);
   void reweightBatch();
   void writeBatchOutputs(legged::EstimateSink& sink);
   // Terrain-aware estimation (options_.terrain.enabled).
@@ -171,6 +173,7 @@ class FactorGraphSmoother final : public legged::Estimator {
     double var_fz = 0.0;       ///< foothold height variance from the frontier [m^2]
     double load_sum = 0.0;     ///< sum of the vertical force over contact samples [N]
     int contact_samples = 0;
+    int leg_stance_index = 0;  ///< how many stances of its leg came before it
     std::array<double, factors::kStanceSize> value{};  ///< its value when it left the window
   };
   /// Links the batch adds between stance blocks where the causal pass had only a stand-in prior.
@@ -185,8 +188,10 @@ class FactorGraphSmoother final : public legged::Estimator {
   legged::TerrainMap map_;
   std::vector<std::unique_ptr<Stance>> stances_;  ///< fixed-lag: those in the window; batch: all
   std::unique_ptr<bool[]> contact_flags_;         ///< per leg: the detector's flag at this sample
+  std::vector<double> still_;                     ///< per leg: weight of its velocity sample, from the law's sinkage rate
   std::vector<long long> open_stance_;            ///< per leg: id of the open stance, or -1
   std::vector<long long> last_stance_;            ///< per leg: id of the latest stance, or -1
+  std::vector<int> leg_stances_;                  ///< per leg: stances so far
   std::vector<std::array<double, factors::kStanceSize>> last_value_;  ///< per leg: its last value
   std::vector<double> last_force_t_;              ///< per leg: time of the last force sample
   std::vector<DeferredLink> deferred_;

@@ -21,7 +21,7 @@
 // Recursive information of the frontier (updateRecursiveInformation, after the factors of a step
 // have been added): the frontier is the newest keyframe and every auxiliary variable in the
 // window. With P the previous frontier (keyframe i, ...) and N the new one (keyframe j, ...),
-//   Λ_N = Schur_{P \ N}( Λ_P  +  H of the step's factors on P ∪ N ),
+//   Λ_N = Schur_{P \ N}( Λ_P  +  H of the factors added since the last update, on P ∪ N ),
 // and at the first keyframe Λ = the information of the step-0 factors. Λ_N is the frontier's
 // marginal information given every factor so far (exact in the linear case, up to
 // re-linearisation otherwise) at the cost of one small dense elimination per step; its inverse
@@ -80,6 +80,7 @@ struct FactorRecord {
   FactorTerm term;
   std::vector<double*> blocks;  ///< the variables of the cost function, in its order
   std::size_t step = 0;         ///< index of the newest keyframe when it was added
+  long long sequence = 0;       ///< order of addition (the recursion takes those added since its last update)
   bool causal_only = false;     ///< dropped by WindowGraph::restoreFullProblem()
   /// What Ceres sees when a block is a split navigation state (null otherwise).
   std::unique_ptr<factors::SplitStateCost> split;
@@ -200,11 +201,14 @@ class WindowGraph {
   std::vector<Retired> retired_;
   factors::QuaternionManifold quat_manifold_;
   std::size_t step_ = 0;  // index of the newest keyframe
+  long long next_sequence_ = 0;       // sequence number of the next factor
+  long long recursion_sequence_ = 0;  // factors from this number on are not in the frontier yet
   long long marginalizations_ = 0;
   std::vector<double*> frontier_;     // the frontier's variables (newest keyframe first)
   std::vector<int> frontier_sizes_;   // their tangent sizes
   Eigen::MatrixXd frontier_info_;     // their information
-  Eigen::MatrixXd frontier_cov_;      // its inverse
+  mutable Eigen::MatrixXd frontier_cov_;  // its pseudo-inverse, when asked for (frontierCovariance)
+  mutable bool frontier_cov_valid_ = false;
   Eigen::MatrixXd newest_cov_;
 };
 
