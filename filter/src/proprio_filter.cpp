@@ -14,6 +14,9 @@ void require(bool ok, const std::string& message) {
 }
 
 using legged::lowPassGain;
+
+/// Stances with fewer contact samples (a touchdown bounce) do not become a spot's reference height.
+constexpr int kMinReferenceSamples = 10;
 }  // namespace
 
 void FilterOptions::validate() const {
@@ -207,7 +210,10 @@ void ProprioFilter::terrainStage(const legged::LeggedSample& in, double dt) {
       e.secant_stiffness = legged::secantStiffness(e.mean_load_n, th, options_.terrain.compliance);
       e.max_sinkage_m = lt.max_sinkage;
       if (finished_.size() < finished_.capacity()) finished_.push_back(e);
-      kf.liftoff(l, map_);
+      // A touchdown bounce is not a spot's reference height. (Unlike the smoother, the filter
+      // keeps a leg's first stances as references: it cannot re-solve them once its compliance has
+      // converged, and the spot's later stances would otherwise drift with its transient.)
+      kf.liftoff(l, map_, lt.contact_samples >= kMinReferenceSamples);
       ++stats_.stances;
     }
     if (ts.touchdown) {

@@ -209,11 +209,11 @@ void TerrainKalmanFilter::updateContact(int leg, const Vec3& m_w) {
   applyUpdate(3, nu.data());
 }
 
-void TerrainKalmanFilter::liftoff(int leg, legged::TerrainMap& map) {
+void TerrainKalmanFilter::liftoff(int leg, legged::TerrainMap& map, bool reference) {
   const auto l = static_cast<std::size_t>(leg);
   if (!active_[l]) return;
   const int b = legIndex(leg);
-  map.put({Vec3(x_.segment<3>(b)), P_(b + 2, b + 2), t_td_[l], leg, id_[l]});
+  map.put({Vec3(x_.segment<3>(b)), P_(b + 2, b + 2), t_td_[l], leg, id_[l], reference});
   zeroLeg(leg);
   active_[l] = false;
 }

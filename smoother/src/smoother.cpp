@@ -512,7 +512,9 @@ void FactorGraphSmoother::addHeightLink(Stance& s) {
       nearest = o.get();
     }
   }
-  const legged::MapFoothold* m = map_.nearest(f, h.radius_m, s.t_touchdown - h.max_age_s, s.t_touchdown, s.id);
+  // From the map: the spot's reference (same spot), else the nearest within the radius.
+  const legged::MapFoothold* m = map_.earliest(f, h.same_spot_m, s.t_touchdown - h.max_age_s, s.t_touchdown, s.id);
+  if (m == nullptr) m = map_.nearest(f, h.radius_m, s.t_touchdown - h.max_age_s, s.t_touchdown, s.id);
   const double dm2 = m != nullptr ? (m->p_w.head<2>() - f.head<2>()).squaredNorm() : 1e300;
   const bool batch = options_.mode == Mode::kBatch;
   if (spot != nullptr) {
@@ -626,7 +628,8 @@ void FactorGraphSmoother::retireStances() {
       std::copy(r.x.begin(), r.x.end(), st->value.begin());
       st->retired = true;
       if (st->contact_samples >= kMinLinkSamples)
-        map_.put({Vec3(r.x[0], r.x[1], r.x[2]), st->var_fz, st->t_touchdown, st->leg, st->id});
+        map_.put({Vec3(r.x[0], r.x[1], r.x[2]), st->var_fz, st->t_touchdown, st->leg, st->id,
+                  st->leg_stance_index >= kWarmupStances});
       if (last_stance_[static_cast<std::size_t>(st->leg)] == st->id)
         last_value_[static_cast<std::size_t>(st->leg)] = st->value;
       if (options_.mode == Mode::kFixedLag) {

@@ -57,7 +57,7 @@ const MapFoothold* TerrainMap::earliest(const Vec3& p_w, double radius_m, double
   const double r2 = radius_m * radius_m;
   for (std::size_t i = 0; i < count_; ++i) {
     const MapFoothold& f = ring_[i];
-    if (f.id == exclude_id || f.t > t_max || f.t < t_min) continue;
+    if (f.id == exclude_id || f.t > t_max || f.t < t_min || !f.reference) continue;
     if ((f.p_w.head<2>() - p_w.head<2>()).squaredNorm() > r2) continue;
     if (best == nullptr || f.t < best->t) best = &f;
   }

@@ -64,8 +64,9 @@ class TerrainKalmanFilter {
   void sinkageStep(int leg, double force_z, double dt);
   /// A contact sample: m_w = R_w_b p_b_foot + rolling (world) [m], relative to p.
   void updateContact(int leg, const Vec3& m_w);
-  /// Lift-off: the foothold into `map` (time of its touchdown, its id); the leg leaves the state.
-  void liftoff(int leg, legged::TerrainMap& map);
+  /// Lift-off: the foothold into `map` (time of its touchdown, its id; `reference`: whether it may
+  /// be a spot's reference height); the leg leaves the state.
+  void liftoff(int leg, legged::TerrainMap& map, bool reference);
 
   bool inStance(int leg) const { return active_[static_cast<std::size_t>(leg)]; }
   Vec3 position() const { return x_.head<3>(); }

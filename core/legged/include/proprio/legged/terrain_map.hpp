@@ -45,6 +45,9 @@ struct MapFoothold {
   double t = 0.0;           ///< touchdown time [s]
   int leg = -1;
   long long id = -1;        ///< the estimator's stance id
+  /// May be a spot's reference height (earliest()): false for footholds estimated while the
+  /// estimator was still learning the ground's compliance.
+  bool reference = true;
 };
 
 class TerrainMap {
@@ -57,7 +60,8 @@ class TerrainMap {
   /// older than t_min, other than `exclude_id`; nullptr if none.
   const MapFoothold* nearest(const Vec3& p_w, double radius_m, double t_min, double t_max, long long exclude_id) const;
   /// The earliest foothold within radius of p_w (horizontally), with the same time window and
-  /// exclusion: a spot's first foothold (its reference height); nullptr if none.
+  /// exclusion, among those that may be a reference: a spot's first foothold (its reference
+  /// height); nullptr if none.
   const MapFoothold* earliest(const Vec3& p_w, double radius_m, double t_min, double t_max, long long exclude_id) const;
   std::size_t size() const { return count_; }
 
