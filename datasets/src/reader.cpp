@@ -45,6 +45,42 @@ YAML::Node requireMap(const YAML::Node& parent, const std::string& key, const st
   return n;
 }
 
+// A list of terrain segments (meta.yaml `segments` or one foot's list in `foot_segments`).
+std::vector<TerrainSegment> readSegments(const YAML::Node& segs, const std::string& file, const std::string& what) {
+  std::vector<TerrainSegment> out;
+  if (!segs.IsSequence())
+    throw yaml::errorAt(segs, file, ErrorKind::kBadValue, "'" + what + "': expected a list of {t_begin, t_end, label}");
+  std::set<std::string> known = {"t_begin", "t_end", "label", "name", "law"};
+  for (const char* k : kTerrainParamKeys) known.insert(k);
+  for (std::size_t i = 0; i < segs.size(); ++i) {
+    const YAML::Node s = segs[i];
+    if (!s.IsMap()) throw yaml::errorAt(s, file, ErrorKind::kBadValue, "segment: expected a map {t_begin, t_end, label}");
+    rejectUnknownKeys(s, file, known, "a segment");
+    TerrainSegment seg;
+    const YAML::Node tb = yaml::require(s, "t_begin", file);
+    const YAML::Node te = yaml::require(s, "t_end", file);
+    seg.t_begin = yaml::asFiniteDouble(tb, file, "t_begin");
+    seg.t_end = yaml::asFiniteDouble(te, file, "t_end");
+    const YAML::Node label = yaml::require(s, "label", file);
+    seg.label = asString(label, file, "label");
+    if (seg.label != "rigid" && seg.label != "soft")
+      throw yaml::errorAt(label, file, ErrorKind::kBadValue, "unknown terrain label '" + seg.label + "' (expected rigid or soft)");
+    if (!(seg.t_end > seg.t_begin))
+      throw yaml::errorAt(te, file, ErrorKind::kBadValue, "segment ends before it begins (t_end must be > t_begin)");
+    if (!out.empty() && seg.t_begin < out.back().t_end)
+      throw yaml::errorAt(tb, file, ErrorKind::kBadValue, "segment overlaps the previous one or is out of time order");
+    if (const YAML::Node n = s["name"]; n.IsDefined()) seg.name = asString(n, file, "name");
+    if (const YAML::Node n = s["law"]; n.IsDefined()) seg.law = asString(n, file, "law");
+    for (auto it = s.begin(); it != s.end(); ++it) {
+      const std::string key = it->first.Scalar();
+      for (const char* k : kTerrainParamKeys)
+        if (key == k) seg.params.emplace_back(key, yaml::asFiniteDouble(it->second, file, key));
+    }
+    out.push_back(seg);
+  }
+  return out;
+}
+
 }  // namespace
 
 namespace detail {
@@ -56,7 +92,8 @@ DatasetMeta readMeta(const fs::path& meta_path) {
   if (root.IsNull() || !root.IsDefined())
     throw InputError(ErrorKind::kEmptyFile, file, 1, 1, "empty meta.yaml: expected a map with format_version, robot, imu, terrain");
   if (!root.IsMap()) throw yaml::errorAt(root, file, ErrorKind::kBadValue, "expected a map with format_version, robot, imu, terrain");
-  rejectUnknownKeys(root, file, {"format_version", "robot", "imu", "terrain", "segments", "description", "source"},
+  rejectUnknownKeys(root, file,
+                    {"format_version", "robot", "imu", "terrain", "segments", "foot_segments", "description", "source"},
                     "meta.yaml");
   DatasetMeta meta;
 
@@ -112,26 +149,15 @@ DatasetMeta readMeta(const fs::path& meta_path) {
   if (meta.terrain != "rigid" && meta.terrain != "soft" && meta.terrain != "mixed")
     throw yaml::errorAt(terrain, file, ErrorKind::kBadValue, "unknown terrain '" + meta.terrain + "' (expected rigid, soft or mixed)");
 
-  if (const YAML::Node segs = root["segments"]; segs.IsDefined() && !segs.IsNull()) {
-    if (!segs.IsSequence()) throw yaml::errorAt(segs, file, ErrorKind::kBadValue, "'segments': expected a list of {t_begin, t_end, label}");
-    for (std::size_t i = 0; i < segs.size(); ++i) {
-      const YAML::Node s = segs[i];
-      if (!s.IsMap()) throw yaml::errorAt(s, file, ErrorKind::kBadValue, "segment: expected a map {t_begin, t_end, label}");
-      rejectUnknownKeys(s, file, {"t_begin", "t_end", "label"}, "a segment");
-      TerrainSegment seg;
-      const YAML::Node tb = yaml::require(s, "t_begin", file);
-      const YAML::Node te = yaml::require(s, "t_end", file);
-      seg.t_begin = yaml::asFiniteDouble(tb, file, "t_begin");
-      seg.t_end = yaml::asFiniteDouble(te, file, "t_end");
-      const YAML::Node label = yaml::require(s, "label", file);
-      seg.label = asString(label, file, "label");
-      if (seg.label != "rigid" && seg.label != "soft")
-        throw yaml::errorAt(label, file, ErrorKind::kBadValue, "unknown terrain label '" + seg.label + "' (expected rigid or soft)");
-      if (!(seg.t_end > seg.t_begin))
-        throw yaml::errorAt(te, file, ErrorKind::kBadValue, "segment ends before it begins (t_end must be > t_begin)");
-      if (!meta.segments.empty() && seg.t_begin < meta.segments.back().t_end)
-        throw yaml::errorAt(tb, file, ErrorKind::kBadValue, "segment overlaps the previous one or is out of time order");
-      meta.segments.push_back(seg);
+  if (const YAML::Node segs = root["segments"]; segs.IsDefined() && !segs.IsNull())
+    meta.segments = readSegments(segs, file, "segments");
+  if (const YAML::Node feet = root["foot_segments"]; feet.IsDefined() && !feet.IsNull()) {
+    if (!feet.IsMap()) throw yaml::errorAt(feet, file, ErrorKind::kBadValue, "'foot_segments': expected a map foot -> list of segments");
+    for (auto it = feet.begin(); it != feet.end(); ++it) {
+      const std::string foot = asString(it->first, file, "foot_segments key");
+      for (const auto& [f, list] : meta.foot_segments)
+        if (f == foot) throw yaml::errorAt(it->first, file, ErrorKind::kBadValue, "foot '" + foot + "' given twice in foot_segments");
+      meta.foot_segments.emplace_back(foot, readSegments(it->second, file, "foot_segments." + foot));
     }
   }
 
@@ -145,6 +171,19 @@ DatasetMeta readMeta(const fs::path& meta_path) {
     }
   }
   return meta;
+}
+
+void checkFootSegments(const DatasetMeta& meta, const RobotModel& robot, const fs::path& meta_path) {
+  for (const auto& [foot, list] : meta.foot_segments) {
+    if (robot.legIndex(foot) >= 0) continue;
+    // Only on error: parse again for the key's position.
+    const YAML::Node feet = yaml::loadFile(meta_path)["foot_segments"];
+    for (auto it = feet.begin(); it != feet.end(); ++it)
+      if (it->first.Scalar() == foot)
+        throw yaml::errorAt(it->first, meta_path.string(), ErrorKind::kBadValue,
+                            "foot_segments: the robot has no leg named '" + foot + "'");
+    throw InputError(ErrorKind::kBadValue, meta_path.string(), 0, 0, "foot_segments: the robot has no leg named '" + foot + "'");
+  }
 }
 
 ImuStream readImu(const fs::path& path, int threads) {
@@ -335,6 +374,7 @@ void readHead(Dataset& ds, const fs::path& dir) {
   ds.dir = dir;
   ds.meta = detail::readMeta(dir / "meta.yaml");
   ds.robot = loadRobotForMeta(ds.meta, dir);
+  detail::checkFootSegments(ds.meta, *ds.robot, dir / "meta.yaml");
   if (!ds.meta.robot_config.empty()) ds.meta.robot = ds.robot->name();
   for (const char* f : {"imu.csv", "joints.csv"})
     if (!fs::exists(dir / f)) throw InputError(ErrorKind::kIo, (dir / f).string(), 0, 0, "required file missing");
@@ -451,6 +491,7 @@ std::vector<InputError> validateDataset(const fs::path& dir) {
   DatasetMeta meta;
   std::shared_ptr<const RobotModel> robot;
   if (attempt([&] { meta = detail::readMeta(dir / "meta.yaml"); })) attempt([&] { robot = loadRobotForMeta(meta, dir); });
+  if (robot) attempt([&] { detail::checkFootSegments(meta, *robot, dir / "meta.yaml"); });
   for (const char* f : {"imu.csv", "joints.csv"})
     if (!fs::exists(dir / f)) errors.emplace_back(ErrorKind::kIo, (dir / f).string(), 0, 0, "required file missing");
   const int nt = parseThreads(0);

@@ -12,6 +12,8 @@
 namespace proprio::data::detail {
 
 DatasetMeta readMeta(const std::filesystem::path& meta_path);
+/// Every foot named in meta.foot_segments is a leg of the robot (InputError kBadValue at its key).
+void checkFootSegments(const DatasetMeta& meta, const RobotModel& robot, const std::filesystem::path& meta_path);
 ImuStream readImu(const std::filesystem::path& path, int threads = 1);
 JointStream readJoints(const std::filesystem::path& path, const RobotModel& robot, int threads = 1);
 /// joints.csv opened, its header checked against the robot, its lines counted (on `threads`),

@@ -67,16 +67,35 @@ std::string metaYaml(const DatasetMeta& m) {
   if (m.terrain != "rigid" && m.terrain != "soft" && m.terrain != "mixed")
     throw std::invalid_argument("writeDataset: terrain '" + m.terrain + "' is not rigid, soft or mixed");
   y += "terrain: " + m.terrain + "\n";
+  // One segment as a flow map; the optional name, law and parameters only when given.
+  auto segmentLine = [](const TerrainSegment& s, const TerrainSegment* prev) {
+    if (s.label != "rigid" && s.label != "soft")
+      throw std::invalid_argument("writeDataset: segment label '" + s.label + "' is not rigid or soft");
+    if (!(s.t_end > s.t_begin) || (prev != nullptr && s.t_begin < prev->t_end))
+      throw std::invalid_argument("writeDataset: segments must have t_begin < t_end, in time order, not overlapping");
+    std::string line = "{t_begin: " + num(s.t_begin, "segment time") + ", t_end: " + num(s.t_end, "segment time") +
+                       ", label: " + s.label;
+    if (!s.name.empty()) line += ", name: " + quoted(s.name);
+    if (!s.law.empty()) line += ", law: " + quoted(s.law);
+    for (const auto& [k, v] : s.params) {
+      bool known = false;
+      for (const char* key : kTerrainParamKeys) known = known || k == key;
+      if (!known) throw std::invalid_argument("writeDataset: unknown segment parameter '" + k + "'");
+      line += ", " + k + ": " + num(v, "segment parameter " + k);
+    }
+    return line + "}";
+  };
   if (!m.segments.empty()) {
     y += "segments:\n";
-    for (std::size_t i = 0; i < m.segments.size(); ++i) {
-      const auto& s = m.segments[i];
-      if (s.label != "rigid" && s.label != "soft")
-        throw std::invalid_argument("writeDataset: segment label '" + s.label + "' is not rigid or soft");
-      if (!(s.t_end > s.t_begin) || (i > 0 && s.t_begin < m.segments[i - 1].t_end))
-        throw std::invalid_argument("writeDataset: segments must have t_begin < t_end, in time order, not overlapping");
-      y += "  - {t_begin: " + num(s.t_begin, "segment time") + ", t_end: " + num(s.t_end, "segment time") +
-           ", label: " + s.label + "}\n";
+    for (std::size_t i = 0; i < m.segments.size(); ++i)
+      y += "  - " + segmentLine(m.segments[i], i > 0 ? &m.segments[i - 1] : nullptr) + "\n";
+  }
+  if (!m.foot_segments.empty()) {
+    y += "foot_segments:\n";
+    for (const auto& [foot, list] : m.foot_segments) {
+      if (list.empty()) throw std::invalid_argument("writeDataset: foot_segments of " + foot + " is empty");
+      y += "  " + quoted(foot) + ":\n";
+      for (std::size_t i = 0; i < list.size(); ++i) y += "    - " + segmentLine(list[i], i > 0 ? &list[i - 1] : nullptr) + "\n";
     }
   }
   y += "description: " + quoted(m.description) + "\n";

@@ -23,11 +23,29 @@ namespace proprio::data {
 
 inline constexpr int kFormatVersion = 1;
 
+/// Names of the optional numeric ground parameters a segment may carry (FORMAT.md, meta.yaml;
+/// written by the simulators). Units in the names; `stiffness` and `damping` take the units of
+/// the segment's `law` (N/m^exponent and N s/m, or N s/m^(exponent+1) for Hunt-Crossley).
+inline constexpr const char* kTerrainParamKeys[] = {
+    "stiffness",         "damping",          "exponent",           "slow_stiffness_npm",   "slow_damping_nspm",
+    "recovery_tau_s",    "secant_stiffness_npm", "mean_stance_load_n", "mean_sinkage_m", "friction"};
+
 /// A time interval of one terrain kind, [t_begin, t_end) in seconds.
 struct TerrainSegment {
   double t_begin = 0.0;
   double t_end = 0.0;
   std::string label;  ///< "rigid" or "soft"
+  /// Optional (empty / none when absent): the ground's name (e.g. "foam_slow"), its contact law
+  /// and numeric parameters (keys of kTerrainParamKeys, in file order).
+  std::string name = {};
+  std::string law = {};
+  std::vector<std::pair<std::string, double>> params = {};
+  /// The parameter `key`, or `fallback` when the segment does not give it.
+  double param(const std::string& key, double fallback) const {
+    for (const auto& [k, v] : params)
+      if (k == key) return v;
+    return fallback;
+  }
 };
 
 struct DatasetMeta {
@@ -47,6 +65,9 @@ struct DatasetMeta {
   Vec3 p_b_imu = Vec3::Zero();  ///< [m]
   std::string terrain = "rigid";  ///< label of the whole log: "rigid", "soft" or "mixed"
   std::vector<TerrainSegment> segments;  ///< optional; empty = the whole log is `terrain`
+  /// Optional: per foot (leg name), the terrain under that foot over time (same fields as
+  /// `segments`; each foot's list in time order, not overlapping). Empty when not given.
+  std::vector<std::pair<std::string, std::vector<TerrainSegment>>> foot_segments;
   std::string description;
   /// Free-form provenance (simulator arguments, seed, ...), written under `source:` as strings.
   std::vector<std::pair<std::string, std::string>> source;
