@@ -1,6 +1,8 @@
-// HyQ trotting simulator: synthetic logs (dataset format v1) with ground truth, on rigid ground,
-// on a viscoelastic foam block, or crossing from one to the other. The model and its equations are
-// written down in datasets/SIMULATION.md; this header states the interface and the units.
+// HyQ trotting simulator with two engines: synthetic logs (dataset format v1) with ground truth.
+// The home-made engine (a lumped trunk with point-mass feet, SIMULATION.md §1-9) and the MuJoCo
+// engine (full rigid-body robot built from the robot model, SIMULATION.md §11) run the same
+// scenarios (scenario.hpp, SIMULATION.md §10) with the same gait, motions and sensor models
+// (sensors.hpp). This header states the interface and the units.
 //
 // Frames (docs/conventions.md): w = world, z up, g_w = (0, 0, -gravity_mps2); b = base (trunk);
 // imu = the IMU frame of the chosen grade's mount in the robot model.
@@ -16,47 +18,42 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "proprio/core/so3.hpp"
 #include "proprio/datasets/dataset.hpp"
+#include "proprio/sim/mujoco.hpp"
+#include "proprio/sim/scenario.hpp"
+#include "proprio/sim/sensors.hpp"
 
 namespace proprio::sim {
 
-enum class Terrain { kRigid, kSoft, kMixed };
-enum class Motion { kTrotInPlace, kForwardBackward, kSideToSide, kYaw, kMixed };
 enum class ImuGrade { kKvh1775, kGx5 };
+/// The simulation engine: the home-made lumped-trunk model or MuJoCo.
+enum class Engine { kHome, kMujoco };
 
-/// Parsers accept the CLI spellings ("rigid", "soft", "mixed"; "trot_in_place",
-/// "forward_backward", "side_to_side", "yaw", "mixed"; "kvh1775", "gx5") and throw
-/// InputError(kBadOption) otherwise. toString() gives the same spellings back.
-Terrain parseTerrain(std::string_view s);
-Motion parseMotion(std::string_view s);
+/// Parsers accept the CLI spellings ("kvh1775", "gx5"; "home", "mujoco") and throw
+/// InputError(kBadOption) otherwise (parseTerrain and parseMotion: scenario.hpp).
 ImuGrade parseImuGrade(std::string_view s);
-std::string_view toString(Terrain t);
-std::string_view toString(Motion m);
+Engine parseEngine(std::string_view s);
 std::string_view toString(ImuGrade g);
+std::string_view toString(Engine e);
 
-/// Noise figures of one IMU grade. Densities per sqrt(Hz); discrete sigma at 1 kHz is
-/// density * sqrt(1000). The bias random walk is the derivative density of the bias.
-struct ImuNoise {
-  double gyro_noise_density = 0.0;   ///< [rad/s/sqrt(Hz)]
-  double gyro_bias_walk = 0.0;       ///< [rad/s^2/sqrt(Hz)]
-  double gyro_turn_on_bias = 0.0;    ///< sigma of the constant per-axis bias drawn at start [rad/s]
-  double acc_noise_density = 0.0;    ///< [m/s^2/sqrt(Hz)]
-  double acc_bias_walk = 0.0;        ///< [m/s^3/sqrt(Hz)]
-  double acc_turn_on_bias = 0.0;     ///< [m/s^2]
-};
 /// The figures used for a grade (from /work/shared/reference/hyq.md; see SIMULATION.md).
 ImuNoise imuNoiseFor(ImuGrade grade);
 
 /// Every field of the model (SIMULATION.md). The defaults are the tuned set that tests/sim
 /// checks; the trunk controller is tuned for the shipped motions, not a general controller.
+/// Fields marked [home] apply to the home-made engine only; MuJoCo's own fields are in `mujoco`.
 struct SimOptions {
-  Terrain terrain = Terrain::kRigid;
-  Motion motion = Motion::kTrotInPlace;
+  Engine engine = Engine::kHome;
+  /// A scenario name (listScenarios(), SIMULATION.md §10); empty = the legacy pair terrain/motion.
+  std::string scenario;
+  Terrain terrain = Terrain::kRigid;           ///< legacy terrain (used when scenario is empty)
+  Motion motion = Motion::kTrotInPlace;        ///< legacy motion (used when scenario is empty)
   double duration_s = 300.0;   ///< length of the log [s], > 0
   std::uint64_t seed = 1;      ///< seeds every noise source
   ImuGrade imu = ImuGrade::kKvh1775;
@@ -72,14 +69,14 @@ struct SimOptions {
   double touchdown_speed_mps = 0.35;  ///< downward speed at the end of a swing trajectory [m/s]
   bool sensor_noise = true;        ///< false: ideal sensors (exact q, qd, tau, noise-free IMU and mocap)
 
-  // --- robot body -------------------------------------------------------------------------
+  // --- robot body [home] ------------------------------------------------------------------
   double gravity_mps2 = 9.80665;  ///< |g| [m/s^2]
   double foot_mass_kg = 1.0;      ///< unsprung mass per leg (lower leg + foot) [kg]
   double structure_freq_hz = 35.0;   ///< trunk structural (bending) mode [Hz]
   double structure_damping = 0.07;   ///< its damping ratio [-]
   double structure_mass_kg = 40.0;   ///< its modal mass [kg]: deflection = force / (m w^2)
 
-  // --- leg impedance (force applied between trunk and foot mass) ---------------------------
+  // --- leg impedance (force applied between trunk and foot mass) [home] --------------------
   double swing_stiffness_npm = 12000.0;   ///< swing Cartesian stiffness [N/m]
   double swing_damping_nspm = 220.0;      ///< swing Cartesian damping [N s/m]
   double stance_damping_nspm = 1500.0;    ///< stance damping of the foot velocity relative to the trunk [N s/m]
@@ -97,14 +94,14 @@ struct SimOptions {
   double touchdown_force_hold_s = 0.03;  ///< the floor holds this long after the detected contact, within the first half of the stance [s]
   double min_normal_force_n = 0.0;  ///< smallest commanded normal force, second half of a stance (0: an unloaded foot only rests) [N]
 
-  // --- rigid ground -----------------------------------------------------------------------
+  // --- rigid ground (legacy terrains; scenarios carry their own, world.hpp) ---------------
   double ground_stiffness_npm = 8e5;    ///< normal contact stiffness [N/m], >= 1e5
   double ground_damping_nspm = 1800.0;  ///< normal contact damping [N s/m]
   double ground_shear_stiffness_npm = 5e5;  ///< tangential stick stiffness [N/m]
   double ground_shear_damping_nspm = 1500.0;  ///< [N s/m]
   double ground_friction = 0.9;         ///< Coulomb coefficient of the real ground [-]
 
-  // --- foam block (on the rigid floor) ----------------------------------------------------
+  // --- foam block (on the rigid floor; legacy terrains and the home engine's kFoam law) ----
   double foam_size_x_m = 1.6, foam_size_y_m = 1.2, foam_height_m = 0.20;  ///< [m]
   double foam_stiffness_npm = 2400.0;   ///< low-strain stiffness k0 [N/m]
   double foam_densification = 2.7;      ///< a in f = k0 d (1 + a xi^3 / (1 - xi)), xi = d / H [-]
@@ -115,7 +112,7 @@ struct SimOptions {
   double foam_shear_damping_nspm = 150.0;    ///< in-plane damping [N s/m]
   double foam_friction = 0.8;           ///< Coulomb limit of the in-plane force [-]
 
-  // --- integration ------------------------------------------------------------------------
+  // --- integration [home] -----------------------------------------------------------------
   int substeps = 4;  ///< integration sub-steps per 1 ms sample (h = 1 ms / substeps), 1..50
 
   // --- sensors ----------------------------------------------------------------------------
@@ -127,8 +124,19 @@ struct SimOptions {
   double mocap_position_noise_m = 1e-3;  ///< per axis [m]
   double mocap_attitude_noise_rad = 1.7e-3;  ///< per axis, right perturbation [rad]
 
+  // --- MuJoCo engine ----------------------------------------------------------------------
+  MujocoOptions mujoco;
+
   void validate() const;
 };
+
+/// The sensor figures of SimOptions (sensors.hpp).
+SensorSpec sensorSpec(const SimOptions& o);
+
+/// The scenario a SimOptions describes: makeScenario(o.scenario, o.duration_s), or for an empty
+/// name the legacy terrain/motion pair (floor at z = 0, the foam block of the foam_* fields at the
+/// origin for `soft` and at x = 1.9 m for `mixed`).
+Scenario resolveScenario(const SimOptions& o);
 
 /// Ground truth at 1 kHz, index k = the k-th sample of imu.csv / joints.csv / contacts.csv.
 struct SimTruth {
@@ -152,6 +160,25 @@ struct SimTruth {
   std::vector<std::vector<std::uint8_t>> on_foam;
   /// Per leg, per sample: 1 when the gait schedules stance.
   std::vector<std::vector<std::uint8_t>> scheduled_stance;
+  /// Per leg, per sample: the ground kind under the foot (index into SimResult::world.kinds).
+  std::vector<std::vector<std::uint8_t>> terrain;
+  /// Per leg, per sample: sinkage = rest (undeformed) surface height under the foot minus the
+  /// foot's lowest point z_foot - r [m]; > 0 below the rest surface, < 0 above it (swing).
+  std::vector<std::vector<double>> sinkage_m;
+  /// Per leg, per sample: height of the actual (deformed) surface under the foot [m]: the foot's
+  /// lowest point while in contact; otherwise the rest surface minus the dent that has not
+  /// recovered yet (slow foam), else the rest surface.
+  std::vector<std::vector<double>> surface_z_m;
+};
+
+/// Per ground kind of the world, measured over the run (SIMULATION.md §10.2).
+struct GroundStats {
+  std::size_t stance_samples = 0;  ///< foot samples in contact on this kind
+  double mean_stance_load_n = 0.0; ///< mean normal force over them [N]
+  double mean_sinkage_m = 0.0;     ///< mean sinkage over them [m]
+  /// The law's secant stiffness at the mean stance load [N/m] (static, from the law's
+  /// parameters; for MuJoCo's compliant contact the converted K), 0 without stance samples.
+  double secant_stiffness_npm = 0.0;
 };
 
 /// Counters over the whole run.
@@ -168,10 +195,15 @@ struct SimResult {
   data::Dataset dataset;
   SimTruth truth;
   SimStats stats;
+  Scenario scenario;                  ///< what was simulated (world, motion)
+  std::vector<GroundStats> ground;    ///< per kind of scenario.world.kinds
 };
 
-/// Runs the simulation. `progress` (optional) is called with the completed fraction in [0, 1]
-/// every ~1 % of the run. Throws InputError(kBadOption) for invalid options.
-SimResult simulate(const SimOptions& options, const std::function<void(double fraction)>& progress = {});
+/// Runs the simulation with the engine of the options. `progress` (optional) is called with the
+/// completed fraction in [0, 1] every ~1 % of the run. Throws InputError(kBadOption) for invalid
+/// options. `robot` (MuJoCo engine only; default the shipped HyQ) is any robot model whose legs
+/// all have three joints.
+SimResult simulate(const SimOptions& options, const std::function<void(double fraction)>& progress = {},
+                   std::shared_ptr<const RobotModel> robot = nullptr);
 
 }  // namespace proprio::sim
