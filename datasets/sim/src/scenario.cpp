@@ -32,9 +32,9 @@ GroundKind foamKind() {
   g.name = "foam";
   g.label = "soft";
   g.law = GroundLaw::kFoam;
-  // MuJoCo's linear stand-in for the home engine's foam (§5.1): its secant stiffness at the mean
-  // stance load, 3600 N/m (0.092 m at 330 N). The home engine uses the SimOptions foam law.
-  g.stiffness_npm = 3600.0;
+  // MuJoCo's linear stand-in for the home engine's foam (§5.1): that foam's secant stiffness at
+  // 400 N, a trot's mean stance load (0.10 m). The home engine uses the SimOptions foam law.
+  g.stiffness_npm = 4000.0;
   g.damping_nspm = 200.0;
   g.friction = 0.8;
   return g;
@@ -67,6 +67,7 @@ Scenario inPlace(const char* name, const char* desc) {
   Scenario s;
   s.name = name;
   s.description = desc;
+  s.following.damp_relative_to_plan = true;
   s.world.kinds = {rigidKind()};
   return s;
 }
@@ -91,6 +92,7 @@ Scenario walking(const char* name, const char* desc) {
   s.motion.speed_mps = 0.3;
   s.motion.ramp_s = 4.0;
   s.following.height_filter_s = 0.5;
+  s.following.damp_relative_to_plan = true;
   s.following.follow_slope = true;
   return s;
 }
@@ -115,6 +117,12 @@ const std::vector<Entry>& entries() {
        [](const Entry& e, double) {
          Scenario s = inPlace(e.name, e.description);
          addFoamBlock(s, foamSlowKind());
+         return s;
+       }},
+      {"walk_rigid", "walk forward at 0.3 m/s on flat rigid ground (the walking scenarios' reference)",
+       [](const Entry& e, double) {
+         Scenario s = walking(e.name, e.description);
+         s.world.kinds = {rigidKind()};
          return s;
        }},
       {"walk_foam", "walk forward at 0.3 m/s across rigid -> foam -> rigid (foam pits flush with the floor, 8 m of every 24 m)",

@@ -126,7 +126,7 @@ HomeSimulator::HomeSimulator(const SimOptions& o) : o_(o) {
   ground_ = std::make_unique<HomeGround>(o, scenario_);
   plan_ = std::make_unique<MotionPlan>(scenario_.motion, o.settle_s);
   r_foot_ = model_->leg(0).foot_radius;
-  gait_ = std::make_unique<TrotGait>(o, *plan_, *model_, p_b_nom_,
+  gait_ = std::make_unique<TrotGait>(o, scenario_.following, *plan_, *model_, p_b_nom_,
                                      [this](const Vec3& target) { return ground_->touchdownZ(target, r_foot_); });
   initialState();
   allocateLog(res_, model_, n_samples_);
@@ -212,7 +212,6 @@ void HomeSimulator::control(double t) {
 // Forces and accelerations of the whole system at time t (state as it is now).
 void HomeSimulator::contactDynamics(double t) {
   const Vec3& p_w_b = base_.p_w_b;
-  const Vec3& v_w_b = base_.v_w_b;
   const Mat3& R_w_b = base_.R_w_b;
   const Vec3& omega_b = base_.omega_b;
   Vec3 F_tr = M_ * g_w_;
@@ -231,7 +230,7 @@ void HomeSimulator::contactDynamics(double t) {
       s.F_leg = o_.swing_stiffness_npm * (xd - s.x) + o_.swing_damping_nspm * (vd - s.v) + o_.foot_mass_kg * (ad - g_w_);
     } else if (s.stance) {
       // Force control plus damping of the foot's velocity relative to the trunk point at it.
-      const Vec3 v_att = v_w_b + R_w_b * omega_b.cross(R_w_b.transpose() * (s.x - p_w_b));
+      const Vec3 v_att = gait_->stanceDampingTarget(t, s.x, base_);
       s.F_leg = -s.F_cmd + o_.stance_damping_nspm * (v_att - s.v);
       // Stance impedance about the point where the foot made contact (it stays there on
       // rigid ground; on foam it resists the sinking foot).
@@ -567,7 +566,7 @@ Scenario resolveScenario(const SimOptions& o) {
   foam.name = "foam";
   foam.label = "soft";
   foam.law = GroundLaw::kFoam;
-  foam.stiffness_npm = 3600.0;  // MuJoCo's linear stand-in (scenario.cpp, SIMULATION.md §10.1)
+  foam.stiffness_npm = 4000.0;  // MuJoCo's linear stand-in (scenario.cpp, SIMULATION.md §10.1)
   foam.damping_nspm = 200.0;
   foam.friction = o.foam_friction;
   s.world.kinds = {rigid, foam};

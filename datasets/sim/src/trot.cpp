@@ -96,9 +96,9 @@ double MotionPlan::crossing(double tm) const {
 // ---------------------------------------------------------------------------------------------
 // §3 Gait
 // ---------------------------------------------------------------------------------------------
-TrotGait::TrotGait(const SimOptions& o, const MotionPlan& plan, const RobotModel& model, std::vector<Vec3> p_b_nom,
-                   std::function<double(const Vec3&)> touchdown_z)
-    : o_(o), plan_(plan), p_b_nom_(std::move(p_b_nom)), touchdown_z_(std::move(touchdown_z)) {
+TrotGait::TrotGait(const SimOptions& o, const TerrainFollowing& following, const MotionPlan& plan, const RobotModel& model,
+                   std::vector<Vec3> p_b_nom, std::function<double(const Vec3&)> touchdown_z)
+    : o_(o), following_(following), plan_(plan), p_b_nom_(std::move(p_b_nom)), touchdown_z_(std::move(touchdown_z)) {
   T_ = 1.0 / o.step_frequency_hz;
   T_st_ = o.duty_factor * T_;
   T_sw_ = T_ - T_st_;
@@ -242,6 +242,14 @@ void TrotGait::swingReference(const LegGait& s, double t, Vec3& x, Vec3& v, Vec3
   x.z() = pz;
   v.z() = vz;
   a.z() = az;
+}
+
+Vec3 TrotGait::stanceDampingTarget(double t, const Vec3& x, const BaseState& base) const {
+  const Vec3 v_att = base.v_w_b + base.R_w_b * base.omega_b.cross(base.R_w_b.transpose() * (x - base.p_w_b));
+  if (!following_.damp_relative_to_plan) return v_att;
+  const Reference ref = plan_.at(t);
+  const Vec3 v_plan = Vec3(ref.v.x(), ref.v.y(), 0.0) + Vec3(0.0, 0.0, ref.v.z()).cross(x - base.p_w_b);
+  return v_att - v_plan;
 }
 
 void TrotGait::distribute(double t, const Vec6& wrench, const Vec3& p_w_b, std::vector<LegGait*>& legs) const {

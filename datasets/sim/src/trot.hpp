@@ -93,8 +93,8 @@ struct LegGait {
 class TrotGait {
  public:
   /// `touchdown_z(target)`: the height of a swing's touchdown target at (x, y) of `target`.
-  TrotGait(const SimOptions& o, const MotionPlan& plan, const RobotModel& model, std::vector<Vec3> p_b_nom,
-           std::function<double(const Vec3& target)> touchdown_z);
+  TrotGait(const SimOptions& o, const TerrainFollowing& following, const MotionPlan& plan, const RobotModel& model,
+           std::vector<Vec3> p_b_nom, std::function<double(const Vec3& target)> touchdown_z);
 
   int numLegs() const { return static_cast<int>(p_b_nom_.size()); }
   const std::vector<Vec3>& nominalFeet() const { return p_b_nom_; }
@@ -116,12 +116,16 @@ class TrotGait {
   bool bearing(const LegGait& s) const {
     return s.stance && (s.latched || s.F_ground.z() > 0.0 || s.t_stance < o_.settle_s);
   }
+  /// The velocity the stance damping D_st pulls a stance foot at x towards (§3): the trunk point's
+  /// velocity v_att, minus (damp_relative_to_plan) the velocity the plan gives that point.
+  Vec3 stanceDampingTarget(double t, const Vec3& x, const BaseState& base) const;
   /// Weighted minimum-norm distribution of the wrench (about the base origin, world) over the
   /// bearing legs, then the touchdown floor and the friction cone; sets F_cmd.
   void distribute(double t, const Vec6& wrench, const Vec3& p_w_b, std::vector<LegGait*>& legs) const;
 
  private:
   const SimOptions& o_;
+  TerrainFollowing following_;
   const MotionPlan& plan_;
   std::vector<Vec3> p_b_nom_;
   std::function<double(const Vec3&)> touchdown_z_;

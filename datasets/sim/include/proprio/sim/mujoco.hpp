@@ -34,10 +34,20 @@ struct MujocoOptions {
   // --- controller (full body; the gait and trunk controller are the shared ones, §3) ------
   double swing_bandwidth_hz = 12.0;   ///< swing joint PD: Kp = M_jj (2 pi f)^2 [Hz]
   double swing_damping_ratio = 0.9;   ///< Kd = 2 zeta M_jj (2 pi f) [-]
+  double swing_blend_s = 0.015;       ///< the swing PD blends in from the stance torque over this time after lift-off [s]
+  /// Smallest normal force a bearing stance foot presses with [N]: the bias forces hold the leg's
+  /// weight, so an unloaded foot would float; this is its weight on the ground (the home engine's
+  /// point foot rests with m_f g = 10 N).
+  double rest_force_n = 10.0;
 
   // --- slow foam tiles (GroundLaw::kFoamSlow) -------------------------------------------------
-  double tile_size_m = 0.15;     ///< tile pitch [m]
-  double tile_mass_kg = 0.05;    ///< mass of each of a tile's two bodies [kg]
+  double tile_size_m = 0.2;      ///< tile side [m]
+  int tile_patch = 1;            ///< n x n tiles around each start foothold on the slow foam (1..5)
+  double tile_mass_kg = 0.2;     ///< mass of each of a tile's two bodies [kg]
+  /// Contact law between a foot and a tile top (in series with the foam's layers) [N/m], [N s/m]:
+  /// stiff against the foam, soft enough for the light tile at the time step.
+  double tile_contact_stiffness_npm = 1e5;
+  double tile_contact_damping_nspm = 100.0;
 
   void validate() const;
 };

@@ -32,10 +32,15 @@ struct MotionSpec {
   double ramp_s = 4.0;          ///< speed and yaw rate ramp in over this time [s]
 };
 
-/// What the controller is told about the terrain (both engines; SIMULATION.md §3).
+/// How the shared controller follows the terrain and the plan (both engines; SIMULATION.md §3).
+/// The defaults are the legacy controller's.
 struct TerrainFollowing {
   double height_filter_s = 2.0;  ///< time constant of the stance-feet height low-pass [s]
   bool follow_slope = false;     ///< pitch reference from the stance feet (front minus hind height)
+  /// The stance leg's damping D_st acts on the foot's velocity relative to the trunk point at it
+  /// minus the velocity the plan gives that point (v_ref + w_ref x r), not on the whole relative
+  /// velocity (legacy): a walking or turning robot's stance feet are then not braked.
+  bool damp_relative_to_plan = false;
 };
 
 struct Scenario {
