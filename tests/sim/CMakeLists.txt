@@ -1,1 +1,2 @@
 proprio_test(NAME test_sim SOURCES test_sim.cpp DEPS proprio::sim proprio::filter TIMEOUT 300)
+proprio_test(NAME test_sim_mujoco SOURCES test_sim_mujoco.cpp DEPS proprio::sim proprio_mujoco_lib TIMEOUT 600)

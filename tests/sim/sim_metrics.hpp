@@ -149,6 +149,57 @@ inline RiseFall riseFall(const SimTruth& tr, const Stance& s, std::size_t margin
   return r;
 }
 
+/// Vertical GRF loading time by issue 12's measure: stances from the true contact flags (runs of
+/// contact of at least min_run_s; shorter runs are touchdown bounces and are counted in
+/// `bounces`), F the true vertical force averaged over a centred 11-sample (10 ms) window (as
+/// riseFall, so that the rigid impact spike is not the peak), P = the run's peak of F; loading =
+/// from the first sample with F >= 0.1 P to the first with F >= 0.9 P. Median over the runs that
+/// start after t_min and end before the log does [s].
+struct PeakLoading {
+  double median_s = 0.0;
+  std::size_t stances = 0;
+  std::size_t bounces = 0;
+};
+inline PeakLoading peakLoadingTime(const SimTruth& tr, double t_min, double min_run_s = 0.05) {
+  PeakLoading out;
+  std::vector<double> times;
+  const std::size_t n = tr.t.size();
+  for (std::size_t l = 0; l < tr.contact.size(); ++l) {
+    const auto& c = tr.contact[l];
+    auto F = [&](std::size_t j) {
+      double sum = 0.0;
+      int cnt = 0;
+      for (std::size_t i = j >= 5 ? j - 5 : 0; i <= j + 5 && i < n; ++i, ++cnt) sum += tr.F_w_foot[l][i].z();
+      return sum / cnt;
+    };
+    for (std::size_t k = 1; k < n; ++k) {
+      if (!(c[k] && !c[k - 1]) || tr.t[k] < t_min) continue;
+      std::size_t e = k;
+      while (e < n && c[e]) ++e;
+      if (e >= n) break;
+      if (static_cast<double>(e - k) * 1e-3 < min_run_s) {
+        ++out.bounces;
+        k = e;
+        continue;
+      }
+      double P = 0.0;
+      for (std::size_t j = k; j < e; ++j) P = std::max(P, F(j));
+      std::size_t a = k;
+      while (a < e && F(a) < 0.1 * P) ++a;
+      std::size_t b = a;
+      while (b < e && F(b) < 0.9 * P) ++b;
+      times.push_back(static_cast<double>(b - a) * 1e-3);
+      k = e;
+    }
+  }
+  out.stances = times.size();
+  if (!times.empty()) {
+    std::nth_element(times.begin(), times.begin() + static_cast<std::ptrdiff_t>(times.size() / 2), times.end());
+    out.median_s = times[times.size() / 2];
+  }
+  return out;
+}
+
 /// RMS world speed of the stance foot over the middle half of the stance [m/s].
 inline double stanceFootRmsSpeed(const SimTruth& tr, const Stance& s) {
   const auto& v = tr.v_w_foot[static_cast<std::size_t>(s.leg)];

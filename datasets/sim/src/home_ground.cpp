@@ -188,10 +188,8 @@ Vec3 HomeGround::rigidContact(const Vec3& x, const Vec3& v, const Vec3& n, doubl
   return Fn * n + Ft;
 }
 
-// §5.2 slow foam: d = z_top - (z - r), the fast layer's compression delta = d - u, and with the
-// fast layer massless the series coupling solved for F:
-//   F = k delta^n + lambda delta^n (d' - u'),  c_r u' = F - k_r u
-//   => F = (k delta^n + lambda delta^n (d' + k_r u / c_r)) / (1 + lambda delta^n / c_r).
+// §5.2 slow foam: d = z_top - (z - r), the fast layer's compression delta = d - u, the fast
+// layer massless: F = SlowFoamLaw::seriesForce(d, d', u); the dent u integrates c_r u' = F - k_r u.
 Vec3 HomeGround::foamSlow(const Vec3& x, const Vec3& v, double r, double h, FootGround& g, const FoamBlock& block,
                           const GroundKind& kind, GroundCounters& c) const {
   const SlowFoamLaw& law = kind.slow;
@@ -209,10 +207,7 @@ Vec3 HomeGround::foamSlow(const Vec3& x, const Vec3& v, double r, double h, Foot
     relaxSlow(g, h, law);
     return F;
   }
-  const double dn = std::pow(delta, law.n);
-  const double ddot = -v.z();
-  const double Fn = std::max(0.0, (law.k * dn + law.lambda * dn * (ddot + law.k_r * g.y / law.c_r)) /
-                                      (1.0 + law.lambda * dn / law.c_r));
+  const double Fn = law.seriesForce(d, -v.z(), g.y);
   g.y += h * law.dentRate(Fn, g.y);
   g.y = std::max(0.0, g.y);
   g.dent_xy = xy;

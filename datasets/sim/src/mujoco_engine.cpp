@@ -10,6 +10,7 @@
 // acceleration sensors, Euler) -> footForces -> (recordSample, 1 kHz) -> IMU mean.
 #include <mujoco/mujoco.h>
 
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
@@ -298,7 +299,7 @@ class MujocoSimulator {
   }
   std::vector<LegGait*> gaitLegs();
 
-  const SimOptions& o_;
+  SimOptions o_;  // a copy: the force-valued gait options are scaled for robots other than HyQ
   Scenario scenario_;
   std::shared_ptr<const RobotModel> model_;
   int L_ = 0;
@@ -342,6 +343,7 @@ class MujocoSimulator {
 
 MujocoSimulator::MujocoSimulator(const SimOptions& o, std::shared_ptr<const RobotModel> robot) : o_(o) {
   scenario_ = resolveScenario(o);
+  const bool robot_given = robot != nullptr;
   model_ = robot ? std::move(robot) : std::make_shared<const RobotModel>(loadShippedRobot("hyq"));
   L_ = model_->numLegs();
   if (L_ < 2) badOption("the MuJoCo engine needs at least two legs");
@@ -383,9 +385,20 @@ MujocoSimulator::MujocoSimulator(const SimOptions& o, std::shared_ptr<const Robo
   double nominal_height = 0.0;
   for (const Vec3& p : p_b_nom_) nominal_height -= p.z() / L_;
   height_ref_ = o.height_m > 0.0 ? o.height_m : nominal_height;
+  if (robot_given) {
+    // SimOptions' force-valued gait parameters are HyQ's: scale them by the mass ratio for
+    // another robot (SIMULATION.md §11.4), so that e.g. a 6 kg hexapod does not press its feet
+    // with HyQ's 120 N. The shipped HyQ is simulated with the options as given.
+    const double scale = M_ / loadShippedRobot("hyq").totalMass();
+    o_.touchdown_normal_force_n *= scale;
+    o_.min_normal_force_n *= scale;
+    o_.mujoco.rest_force_n *= scale;
+    o_.stance_damping_nspm *= scale;
+    o_.stance_stiffness_npm *= scale;
+  }
 
-  plan_ = std::make_unique<MotionPlan>(scenario_.motion, o.settle_s);
-  gait_ = std::make_unique<TrotGait>(o, scenario_.following, *plan_, *model_, p_b_nom_, [this](const Vec3& target) {
+  plan_ = std::make_unique<MotionPlan>(scenario_.motion, o_.settle_s);
+  gait_ = std::make_unique<TrotGait>(o_, scenario_.following, *plan_, *model_, p_b_nom_, [this](const Vec3& target) {
     const double z = restHeight(target);
     return scenario_.world.foamAt(target.x(), target.y()) >= 0 ? z + r_foot_ - 0.01 : z + r_foot_ - 0.003;
   });
@@ -626,15 +639,22 @@ void MujocoSimulator::legTorques(double t) {
       ad.setZero();
     }
     const Vec3 p_b_des = R.transpose() * (xd - base_.p_w_b);
+    const LegVector q_prev = s.q_des;
     LegJacobian Jd;
-    solveLegIk(leg, p_b_des, s.q_des, ws_, Jd);
-    const auto lu = Mat3(Jd).partialPivLu();
+    if (!(solveLegIk(leg, p_b_des, s.q_des, ws_, Jd) < 1e-6) || !s.q_des.allFinite()) {
+      s.q_des = q_prev;  // out of reach (or singular): hold the last reachable target
+      legForwardKinematics(leg, s.q_des, ws_, &Jd);
+    }
+    // Rates and accelerations by damped least squares (a near-straight leg stays finite).
+    const Mat3 Jm = Jd;
+    const Eigen::LDLT<Mat3> jtj(Jm.transpose() * Jm + 1e-8 * Mat3::Identity());
+    auto solve = [&](const Vec3& v) -> Vec3 { return jtj.solve(Jm.transpose() * v); };
     const Vec3 v_rel = R.transpose() * (vd - base_.v_w_b) - base_.omega_b.cross(p_b_des);
-    const Vec3 qd_des = lu.solve(v_rel);
+    const Vec3 qd_des = solve(v_rel);
     const double e = 1e-6;
     const LegVector qp = s.q_des + e * qd_des, qm = s.q_des - e * qd_des;
     const Vec3 Jdqd = (Mat3(footJacobian(leg, qp)) - Mat3(footJacobian(leg, qm))) * qd_des / (2 * e);
-    const Vec3 qdd_des = lu.solve(R.transpose() * ad - Jdqd);
+    const Vec3 qdd_des = solve(R.transpose() * ad - Jdqd);
     for (int i = 0; i < 3; ++i) qdd_ff_[static_cast<std::size_t>(s.dof[static_cast<std::size_t>(i)])] = qdd_des[i];
     tl = s.Kp.cwiseProduct(Vec3(s.q_des) - Vec3(s.q)) + s.Kd.cwiseProduct(qd_des - Vec3(s.qd));
     // Lift-off: the swing's PD blends in from the last stance torque over swing_blend_s.
@@ -710,8 +730,18 @@ void MujocoSimulator::contactLaws() {
     }
     if (g.K > 0.0) {
       const double A = m->body_invweight0[2 * m->geom_bodyid[foot]] + g.invweight;
-      c.solref[0] = -g.K * (1.0 - dimp) * A;
-      c.solref[1] = -g.B * (1.0 - dimp) * A;
+      double Ks = g.K * (1.0 - dimp) * A, Bs = g.B * (1.0 - dimp) * A;
+      // Stability at the time step: the penetration's natural frequency sqrt(K_s / d) times h
+      // stays at most 0.5 and h B_s / d at most 1 (a light foot on a stiff ground is made softer;
+      // counted in SimStats::contact_laws_limited).
+      const double h = m->opt.timestep, Ks_max = dimp * 0.25 / (h * h), Bs_max = dimp / h;
+      if (Ks > Ks_max || Bs > Bs_max) {
+        ++res_.stats.contact_laws_limited;
+        Ks = std::min(Ks, Ks_max);
+        Bs = std::min(Bs, Bs_max);
+      }
+      c.solref[0] = -Ks;
+      c.solref[1] = -Bs;
       c.friction[0] = c.friction[1] = g.friction;
     }
     if (kept != i) d->contact[kept] = c;
@@ -917,12 +947,13 @@ SimResult simulateMujoco(const SimOptions& o, const std::function<void(double)>&
 
 }  // namespace detail
 
-std::string mujocoModelXml(const SimOptions& o, const World& world) {
-  const RobotModel model = loadShippedRobot("hyq");
-  const std::string imu(toString(o.imu));
+std::string mujocoModelXml(const RobotModel& model, const World& world, const SimOptions& o, const std::string& imu) {
+  const ImuMount* mount = imu.empty() ? (model.imus().empty() ? nullptr : &model.imus().front()) : model.imu(imu);
+  ImuMount none;
+  if (mount == nullptr && !imu.empty()) badOption("the robot has no IMU named " + imu);
   std::vector<Vec3> footholds;
   for (const Leg& leg : model.legs()) footholds.push_back(footPosition(leg, leg.q_nominal));
-  return detail::mujocoXml(model, world, o, *model.imu(imu), footholds);
+  return detail::mujocoXml(model, world, o, mount != nullptr ? *mount : none, footholds);
 }
 
 }  // namespace proprio::sim

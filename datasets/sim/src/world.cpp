@@ -30,6 +30,13 @@ double SlowFoamLaw::force(double delta, double delta_rate) const {
   return std::max(0.0, k * dn + lambda * dn * delta_rate);
 }
 
+double SlowFoamLaw::seriesForce(double d, double d_rate, double u) const {
+  const double delta = d - u;
+  if (!(delta > 0.0)) return 0.0;
+  const double dn = std::pow(delta, n);
+  return std::max(0.0, (k * dn + lambda * dn * (d_rate + k_r * u / c_r)) / (1.0 + lambda * dn / c_r));
+}
+
 double SlowFoamLaw::staticCompression(double F) const {
   if (!(F > 0.0)) return 0.0;
   return std::pow(F / k, 1.0 / n) + F / k_r;

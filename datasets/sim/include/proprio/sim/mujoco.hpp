@@ -6,6 +6,10 @@
 
 #include <string>
 
+namespace proprio {
+class RobotModel;
+}
+
 namespace proprio::sim {
 
 struct World;
@@ -52,9 +56,11 @@ struct MujocoOptions {
   void validate() const;
 };
 
-/// The MJCF text proprio builds for a robot model and a world (exposed for tests and for
-/// inspection with MuJoCo's own tools). `imu_site_R`, `imu_site_p`: the IMU mount in the base.
-/// `base_z`: initial base height [m].
-std::string mujocoModelXml(const SimOptions& o, const World& world);
+/// The MJCF text the MuJoCo engine builds for a robot model and a world (exposed for tests and
+/// for inspection with MuJoCo's own tools): bodies "base" (free joint "root") and
+/// "<leg>_link<i>" with the model's joint names, foot geoms and sites "<leg>_foot", the IMU site
+/// "imu" at the mount named `imu` (default: the robot's first IMU), one motor per joint. The
+/// base is at the world origin, level, every joint at 0.
+std::string mujocoModelXml(const RobotModel& robot, const World& world, const SimOptions& o, const std::string& imu = "");
 
 }  // namespace proprio::sim

@@ -189,6 +189,9 @@ struct SimStats {
   std::size_t friction_slips = 0;          ///< sub-steps with a stance foot sliding
   double max_ground_penetration_m = 0.0;   ///< rigid contact
   double max_foam_compression_m = 0.0;
+  /// MuJoCo: contact steps whose law was softened to stay stable at the time step (a light foot
+  /// on stiff ground; SIMULATION.md §11.3). 0 for HyQ on every scenario.
+  std::size_t contact_laws_limited = 0;
 };
 
 struct SimResult {

@@ -46,6 +46,12 @@ struct SlowFoamLaw {
 
   /// Fast-layer force for compression delta [m] and its rate [m/s]: max(0, k delta^n (1 + (lambda / k) delta')), 0 for delta <= 0.
   double force(double delta, double delta_rate) const;
+  /// The force with a massless fast layer in series with the slow one (the home engine), for the
+  /// total compression d [m], its rate d' [m/s] and the dent u [m]: from F = k delta^n +
+  /// lambda delta^n (d' - u') and c_r u' = F - k_r u,
+  ///   F = (k delta^n + lambda delta^n (d' + k_r u / c_r)) / (1 + lambda delta^n / c_r),  delta = d - u,
+  /// clipped at 0; 0 for delta <= 0.
+  double seriesForce(double d, double d_rate, double u) const;
   /// Rate of the dent, u' = (F - k_r u) / c_r [m/s].
   double dentRate(double force, double u) const { return (force - k_r * u) / c_r; }
   /// Recovery time constant tau_r = c_r / k_r [s].
