@@ -4,7 +4,9 @@
 #   ./proprio.sh demo     the same build, then simulate rigid and soft logs, run every estimator,
 #                         print the comparison table and write figures to out/demo/
 #   ./proprio.sh bench    build and run the benchmarks (speed targets)
-#   ./proprio.sh sweep    accuracy of every estimator over seeds (300 s logs; minutes)
+#   ./proprio.sh sweep    every scenario of both engines x every estimator: one table (300 s logs;
+#                         about an hour; PROPRIO_SWEEP_DURATION shortens them; apps/scenario_sweep.sh)
+#   ./proprio.sh seed-sweep  accuracy of every estimator over seeds, trot in place (300 s logs; minutes)
 #   ./proprio.sh build    only install and build
 #   ./proprio.sh deps     only install missing packages
 #   ./proprio.sh <cmd> …  anything else is forwarded to the CLI (build/apps/proprio <cmd> …)
@@ -18,7 +20,7 @@ JOBS="${PROPRIO_JOBS:-$(nproc 2>/dev/null || echo 2)}"
 PACKAGES=(g++ cmake ninja-build pkg-config
   libeigen3-dev libceres-dev libsuitesparse-dev liburdfdom-dev liburdfdom-headers-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev
   python3 python3-numpy python3-matplotlib python3-nbformat python3-nbconvert)
 
 log() { printf '[proprio] %s\n' "$*" >&2; }
@@ -73,9 +75,13 @@ case "$cmd" in
   sweep)
     build
     shift
+    exec "$here/apps/scenario_sweep.sh" "$BUILD_DIR" "$@" ;;
+  seed-sweep)
+    build
+    shift
     exec "$here/apps/seed_sweep.sh" "$BUILD_DIR" "$@" ;;
   help|-h|--help)
-    sed -n '2,10p' "$0" | sed 's/^# \{0,1\}//' ;;
+    sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//' ;;
   *)
     [ -x "$BUILD_DIR/apps/proprio" ] || build
     cli "$@" ;;

@@ -293,6 +293,7 @@ double HomeGround::restingFootZ(const Vec3& x, double r, double load, FootGround
   if (f >= 0) {
     const FoamBlock& block = w.foams[static_cast<std::size_t>(f)];
     const GroundKind& kind = w.kinds[static_cast<std::size_t>(block.kind)];
+    g.foam_contact = true;  // sunk in at rest, in contact (not a foot arriving from the side)
     if (kind.law == GroundLaw::kFoamSlow) {
       g.y = load / kind.slow.k_r;  // the slow layer at rest under the load
       return block.z_top - kind.slow.staticCompression(load) + r;

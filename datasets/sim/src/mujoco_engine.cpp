@@ -506,7 +506,8 @@ void MujocoSimulator::initialState() {
   const int kind = w.kindAt(0.0, 0.0);
   const GroundKind& g = w.kinds[static_cast<std::size_t>(kind)];
   double sink = load / g.stiffness_npm;
-  if (f >= 0 && g.law == GroundLaw::kFoamSlow) sink = g.slow.staticCompression(load);
+  if (f >= 0 && g.law == GroundLaw::kFoamSlow)  // the foam's layers and the foot-tile contact in series
+    sink = g.slow.staticCompression(load) + load / o_.mujoco.tile_contact_stiffness_npm;
   const double z_foot0 = restHeight(x0) + r_foot_ - sink;
   base_.p_w_b = Vec3(0, 0, z_foot0 + height_ref_);
   mjtNum* root = d->qpos + root_qpos_;

@@ -181,6 +181,7 @@ void HomeSimulator::initialState() {
     s.q = model_->leg(l).q_nominal;
     s.ground.dent_xy = s.x.head<2>();
     s.ground.y = g0.y;
+    s.ground.foam_contact = g0.foam_contact;
     s.F_cmd = Vec3(0, 0, static_leg_load);
   }
   trunk_ = std::make_unique<TrunkController>(o_, scenario_.following, M_, c_b_, I_o_, height_ref_, z_foot0);

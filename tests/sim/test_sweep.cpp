@@ -1,0 +1,116 @@
+// The sweep (apps/scenario_sweep.sh, `./proprio.sh sweep`) on short logs, the way a user runs it:
+// every scenario of both engines simulated by the `proprio` binary, every estimator run on each
+// with its default options, and one table estimator x scenario x engine written as CSV, Markdown
+// and a figure (issue 12, section 3).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : s) {
+    if (c == sep) {
+      out.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+std::string run(const std::string& cmd, int& code) {
+  std::string out;
+  FILE* pipe = ::popen((cmd + " 2>&1").c_str(), "r");
+  if (pipe == nullptr) return out;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
+  const int status = ::pclose(pipe);
+  code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return out;
+}
+
+TEST(Sweep, EveryEstimatorOnEveryScenarioOfBothEnginesInOneTable) {
+  const fs::path cli(PROPRIO_CLI);
+  const fs::path build = cli.parent_path().parent_path();
+  const fs::path out = fs::temp_directory_path() / ("proprio_sweep_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  int code = -1;
+  const std::string log = run("PROPRIO_SWEEP_DURATION=8 PROPRIO_SWEEP_OUT=" + out.string() + " " +
+                                  std::string(PROPRIO_SOURCE_DIR) + "/apps/scenario_sweep.sh " + build.string(),
+                              code);
+  ASSERT_EQ(code, 0) << log;
+  // Every scenario the CLI lists.
+  int list_code = -1;
+  const std::string list = run(cli.string() + " simulate --list-scenarios", list_code);
+  ASSERT_EQ(list_code, 0);
+  std::set<std::string> scenarios;
+  std::istringstream ls(list);
+  for (std::string line; std::getline(ls, line);)
+    if (!line.empty()) scenarios.insert(line.substr(0, line.find(' ')));
+  ASSERT_GE(scenarios.size(), 10u);
+
+  std::ifstream csv(out / "table.csv");
+  ASSERT_TRUE(csv.good());
+  std::string line;
+  std::getline(csv, line);
+  const std::vector<std::string> head = split(line, ',');
+  ASSERT_EQ(head[0], "estimator");
+  auto col = [&](const std::string& n) {
+    for (std::size_t i = 0; i < head.size(); ++i)
+      if (head[i] == n) return i;
+    ADD_FAILURE() << "no column " << n;
+    return std::size_t{0};
+  };
+  const std::size_t z = col("z_drift_m"), xy = col("xy_drift_m"), ate = col("ate_m"), roll = col("roll_rmse_deg"),
+                    pitch = col("pitch_rmse_deg"), nees = col("nees_p_mean"), pct = col("drift_pct_distance");
+  std::set<std::string> cases, estimators;
+  std::size_t rows = 0;
+  while (std::getline(csv, line)) {
+    const std::vector<std::string> f = split(line, ',');
+    ASSERT_EQ(f.size(), head.size()) << line;
+    ++rows;
+    estimators.insert(f[0]);
+    cases.insert(f[1] + "/" + f[2]);
+    EXPECT_TRUE(scenarios.count(f[1])) << f[1];
+    for (std::size_t c : {z, xy, ate, roll, pitch}) {
+      ASSERT_FALSE(f[c].empty()) << line;
+      EXPECT_TRUE(std::isfinite(std::stod(f[c]))) << line;
+    }
+    // A covariance gives a NEES (the filter and the fixed-lag smoother output one).
+    if (f[0] == "filter" || f[0] == "smoother") {
+      EXPECT_FALSE(f[nees].empty()) << line;
+    }
+    // Drift % of distance only where the robot travelled (>= 1 m: the walking scenarios).
+    const bool walks = f[1].rfind("walk", 0) == 0 || f[1] == "platform" || f[1] == "slope" || f[1] == "low_friction";
+    EXPECT_EQ(f[pct].empty(), !walks) << line;
+  }
+  EXPECT_EQ(estimators, (std::set<std::string>{"batch", "filter", "smoother"}));
+  EXPECT_EQ(cases.size(), 2 * scenarios.size());
+  EXPECT_EQ(rows, estimators.size() * cases.size());
+  // The Markdown table has the same rows; the figure exists.
+  std::ifstream md(out / "table.md");
+  std::size_t md_rows = 0;
+  while (std::getline(md, line)) md_rows += line.rfind("| ", 0) == 0 ? 1 : 0;
+  EXPECT_EQ(md_rows, rows + 1);
+  ASSERT_TRUE(fs::exists(out / "table.png"));
+  EXPECT_GT(fs::file_size(out / "table.png"), 20000u);
+  fs::remove_all(out);
+}
+
+}  // namespace
