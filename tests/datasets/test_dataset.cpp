@@ -533,3 +533,89 @@ TEST(StreamProgressTest, WaitForSeesPublishedRowsAndClose) {
   EXPECT_EQ(failed.waitFor(8), 7u);
   EXPECT_EQ(failed.waitFor(3), 7u);
 }
+
+// meta.yaml's optional ground parameters on segments and the per-foot segments (FORMAT.md): they
+// read back as written, a rewrite is byte-identical, and a broken one is an error at its node.
+namespace {
+Dataset withTerrainTruth() {
+  Dataset ds = smallDataset();
+  TerrainSegment& soft = ds.meta.segments[1];
+  soft.name = "foam_slow";
+  soft.law = "hunt_crossley_slow";
+  soft.params = {{"stiffness", 41250.0}, {"damping", 18750.0}, {"exponent", 1.5}, {"recovery_tau_s", 0.4},
+                 {"secant_stiffness_npm", 5556.25}, {"mean_stance_load_n", 345.5}};
+  TerrainSegment rigid_lf{0.0, 0.05, "rigid"};
+  rigid_lf.name = "rigid";
+  TerrainSegment soft_lf{0.05, 0.1, "soft"};
+  soft_lf.name = "foam_slow";
+  soft_lf.params = {{"stiffness", 41250.0}};
+  ds.meta.foot_segments = {{"LF", {rigid_lf, soft_lf}}, {"RH", {rigid_lf}}};
+  return ds;
+}
+std::vector<std::pair<std::string, double>> soft_params_of(const Dataset& ds) { return ds.meta.foot_segments[0].second[1].params; }
+}  // namespace
+
+TEST(Dataset, TerrainParametersAndFootSegmentsRoundTrip) {
+  const Dataset ds = withTerrainTruth();
+  const fs::path dir = tempDir("terrain_truth");
+  writeDataset(ds, dir);
+  const Dataset back = readDataset(dir);
+  ASSERT_EQ(back.meta.segments.size(), 2u);
+  const TerrainSegment& s = back.meta.segments[1];
+  EXPECT_EQ(s.name, "foam_slow");
+  EXPECT_EQ(s.law, "hunt_crossley_slow");
+  EXPECT_EQ(s.params, ds.meta.segments[1].params);
+  EXPECT_EQ(s.param("exponent", 0.0), 1.5);
+  EXPECT_EQ(s.param("friction", -1.0), -1.0);  // not given
+  EXPECT_TRUE(back.meta.segments[0].name.empty());
+  ASSERT_EQ(back.meta.foot_segments.size(), 2u);
+  EXPECT_EQ(back.meta.foot_segments[0].first, "LF");
+  ASSERT_EQ(back.meta.foot_segments[0].second.size(), 2u);
+  EXPECT_EQ(back.meta.foot_segments[0].second[1].t_begin, 0.05);
+  EXPECT_EQ(back.meta.foot_segments[0].second[1].params, soft_params_of(ds));
+  EXPECT_EQ(back.meta.foot_segments[1].first, "RH");
+  const fs::path dir2 = tempDir("terrain_truth2");
+  writeDataset(back, dir2);
+  EXPECT_EQ(slurp(dir / "meta.yaml"), slurp(dir2 / "meta.yaml"));
+  // A file without them (every older file) reads with empty fields.
+  const fs::path dir3 = tempDir("terrain_truth3");
+  writeDataset(smallDataset(), dir3);
+  EXPECT_TRUE(readDataset(dir3).meta.foot_segments.empty());
+  EXPECT_TRUE(readDataset(dir3).meta.segments[1].params.empty());
+}
+
+TEST(Dataset, BrokenTerrainParametersAreErrorsAtTheirNode) {
+  struct Case {
+    std::string from, to;
+    ErrorKind kind;
+    int column_offset;  // from the start of `to` to the reported column
+  };
+  const std::vector<Case> cases = {
+      {"exponent: 1.5", "exponnt: 1.5", ErrorKind::kBadValue, 0},               // unknown key in a segment
+      {"exponent: 1.5", "exponent: steep", ErrorKind::kBadValue, 10},           // not a number (as every YAML number)
+      {"\"RH\":", "\"XX\":", ErrorKind::kBadValue, 0},                          // no such leg
+      {"t_begin: 0.05, t_end: 0.1, label: soft, name: \"foam_slow\", stiffness",
+       "t_begin: 0.04, t_end: 0.1, label: soft, name: \"foam_slow\", stiffness", ErrorKind::kBadValue, 9},  // overlap
+  };
+  for (const Case& c : cases) {
+    const fs::path dir = tempDir("terrain_broken");
+    writeDataset(withTerrainTruth(), dir);
+    std::string text = slurp(dir / "meta.yaml");
+    const std::size_t at = text.find(c.from);
+    ASSERT_NE(at, std::string::npos) << c.from << "\n" << text;
+    text.replace(at, c.from.size(), c.to);
+    spit(dir / "meta.yaml", text);
+    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
+    const int column = static_cast<int>(at - (text.rfind('\n', at) + 1)) + 1 + c.column_offset;
+    try {
+      readDataset(dir);
+      ADD_FAILURE() << "no error for " << c.to;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.kind(), c.kind) << c.to << ": " << e.what();
+      EXPECT_EQ(e.line(), line) << c.to << ": " << e.what();
+      EXPECT_EQ(e.column(), column) << c.to << ": " << e.what();
+      EXPECT_NE(std::string(e.file()).find("meta.yaml"), std::string::npos);
+    }
+    EXPECT_EQ(validateDataset(dir).size(), 1u) << c.to;
+  }
+}
