@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <set>
 #include <sstream>
 #include <string>
@@ -43,6 +44,40 @@ std::string run(const std::string& cmd, int& code) {
   const int status = ::pclose(pipe);
   code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return out;
+}
+
+TEST(SimulateCli, ScenariosEnginesAndBadArgumentsLikeEveryCommand) {
+  const std::string cli(PROPRIO_CLI);
+  const fs::path dir = fs::temp_directory_path() / ("proprio_simcli_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  int code = -1;
+  // --list-scenarios needs no --out; one line per scenario with its description.
+  const std::string list = run(cli + " simulate --list-scenarios", code);
+  EXPECT_EQ(code, 0) << list;
+  EXPECT_NE(list.find("walk_foam"), std::string::npos);
+  EXPECT_NE(list.find("foam_slow"), std::string::npos);
+  // Bad input: exit code 2, the kind in the message, nothing written.
+  for (const std::string& args : {std::string("--scenario mud"), std::string("--engine bullet --scenario rigid"),
+                                  std::string("--scenario rigid --terrain soft"), std::string("--scenario rigid --motion yaw")}) {
+    const std::string out = run(cli + " simulate " + args + " --duration 1 --out " + (dir / "bad").string(), code);
+    EXPECT_EQ(code, 2) << args << ": " << out;
+    EXPECT_NE(out.find("error [bad-option]"), std::string::npos) << args << ": " << out;
+    EXPECT_FALSE(fs::exists(dir / "bad")) << args;
+  }
+  const std::string no_out = run(cli + " simulate --scenario rigid --duration 1", code);
+  EXPECT_EQ(code, 2) << no_out;
+  // A MuJoCo scenario log validates, and its meta.yaml names the engine and the scenario.
+  const std::string ok = run(cli + " simulate --engine mujoco --scenario platform --duration 2 --out " + (dir / "ok").string(), code);
+  ASSERT_EQ(code, 0) << ok;
+  const std::string val = run(cli + " validate " + (dir / "ok").string(), code);
+  EXPECT_EQ(code, 0) << val;
+  std::ifstream meta(dir / "ok" / "meta.yaml");
+  const std::string text{std::istreambuf_iterator<char>(meta), std::istreambuf_iterator<char>()};
+  EXPECT_NE(text.find("\"engine\": \"mujoco\""), std::string::npos) << text;
+  EXPECT_NE(text.find("\"scenario\": \"platform\""), std::string::npos) << text;
+  EXPECT_NE(text.find("foot_segments:"), std::string::npos) << text;
+  fs::remove_all(dir);
 }
 
 TEST(Sweep, EveryEstimatorOnEveryScenarioOfBothEnginesInOneTable) {
