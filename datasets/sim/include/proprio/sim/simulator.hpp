@@ -181,14 +181,15 @@ struct GroundStats {
   double secant_stiffness_npm = 0.0;
 };
 
-/// Counters over the whole run.
+/// Counters over the whole run. IK, slips and the penetration maxima are the home-made engine's
+/// (0 in MuJoCo runs, whose joints are states and whose contacts are MuJoCo's).
 struct SimStats {
   std::size_t samples = 0;
   std::size_t joint_limit_violations = 0;  ///< joint samples outside [lower, upper]
-  std::size_t ik_failures = 0;             ///< IK solves that did not converge to 1e-10 m
-  std::size_t friction_slips = 0;          ///< sub-steps with a stance foot sliding
-  double max_ground_penetration_m = 0.0;   ///< rigid contact
-  double max_foam_compression_m = 0.0;
+  std::size_t ik_failures = 0;             ///< IK solves that did not converge to 1e-10 m [home]
+  std::size_t friction_slips = 0;          ///< sub-steps with a stance foot sliding [home]
+  double max_ground_penetration_m = 0.0;   ///< rigid contact [home]
+  double max_foam_compression_m = 0.0;     ///< [home]
   /// MuJoCo: contact steps whose law was softened to stay stable at the time step (a light foot
   /// on stiff ground; SIMULATION.md §11.3). 0 for HyQ on every scenario.
   std::size_t contact_laws_limited = 0;
