@@ -39,8 +39,8 @@ void readField(const OptionEntry& e, const YAML::Node& v, const std::string& fil
     double x[3];
     yaml::asVec3(v, file, what, x);
     **vec = Vec3(x[0], x[1], x[2]);
-  } else if (auto* s = std::get_if<std::string*>(&e.target)) {
-    **s = yaml::as<std::string>(v, file, what, "a string");
+  } else if (auto* str = std::get_if<std::string*>(&e.target)) {
+    **str = yaml::as<std::string>(v, file, what, "a string");
   } else if (auto* c = std::get_if<NamedChoice>(&e.target)) {
     const std::string s = v.IsScalar() ? v.Scalar() : std::string();
     if (!v.IsScalar() || !c->set(s))

@@ -118,6 +118,8 @@ struct Case {
   Engine engine;
   std::string scenario;
 };
+// ctest's test names print the parameter; without this gtest would dump its bytes.
+void PrintTo(const Case& c, std::ostream* os) { *os << name(c.engine) << "/" << c.scenario; }
 
 class Scenarios : public ::testing::TestWithParam<Case> {};
 

@@ -127,15 +127,16 @@ TEST(Sweep, EveryEstimatorOnEveryScenarioOfBothEnginesInOneTable) {
       ASSERT_FALSE(f[c].empty()) << line;
       EXPECT_TRUE(std::isfinite(std::stod(f[c]))) << line;
     }
-    // A covariance gives a NEES (the filter and the fixed-lag smoother output one).
-    if (f[0] == "filter" || f[0] == "smoother") {
+    // A covariance gives a NEES (the filters and the fixed-lag smoothers output one).
+    if (f[0] == "filter" || f[0] == "smoother" || f[0] == "filter_terrain" || f[0] == "smoother_terrain") {
       EXPECT_FALSE(f[nees].empty()) << line;
     }
     // Drift % of distance only where the robot travelled (>= 1 m: the walking scenarios).
     const bool walks = f[1].rfind("walk", 0) == 0 || f[1] == "platform" || f[1] == "slope" || f[1] == "low_friction";
     EXPECT_EQ(f[pct].empty(), !walks) << line;
   }
-  EXPECT_EQ(estimators, (std::set<std::string>{"batch", "filter", "smoother"}));
+  EXPECT_EQ(estimators, (std::set<std::string>{"batch", "batch_terrain", "filter", "filter_terrain", "smoother",
+                                               "smoother_terrain"}));
   EXPECT_EQ(cases.size(), 2 * scenarios.size());
   EXPECT_EQ(rows, estimators.size() * cases.size());
   // The Markdown table has the same rows; the figure exists.
