@@ -95,8 +95,66 @@ struct CsvFile::Block {
   std::exception_ptr error;  ///< the block's first error (an InputError, or anything else thrown)
 };
 
-const char* CsvFile::data() const { return map_ ? map_->data : text_.data(); }
-std::size_t CsvFile::size() const { return map_ ? map_->size : text_.size(); }
+/// openStream(): the file is read with read(2) into `buf`, whose bytes [begin, end) are read but
+/// not yet parsed; `chunk` is where the last readRows() call's lines start (for errorAt).
+struct CsvFile::Stream {
+  int fd = -1;
+  std::string buf;
+  std::size_t begin = 0, end = 0;
+  std::size_t scanned = 0;        ///< bytes from `begin` known to hold fewer than the wanted lines
+  std::size_t scanned_lines = 0;  ///< line ends in them
+  bool eof = false;
+  std::size_t file_bytes = 0;
+  std::size_t consumed = 0;  ///< bytes parsed so far, header included
+  bool have_t = false;       ///< a row's time was parsed (t_last is the file's so far)
+  double t_last = 0.0;
+  std::size_t chunk_begin = 0, chunk_end = 0, chunk_row0 = 0;
+  bool failed = false;
+  ~Stream() {
+    if (fd >= 0) ::close(fd);
+  }
+  /// Reads more bytes after `end` (the buffer compacted, and grown when full); false at the end.
+  bool fill(const std::string& name) {
+    if (eof) return false;
+    if (begin > 0) {
+      std::memmove(buf.data(), buf.data() + begin, end - begin);
+      end -= begin;
+      chunk_begin = chunk_end = 0;
+      begin = 0;
+    }
+    if (end == buf.size()) buf.resize(buf.size() * 2);
+    while (true) {
+      const ssize_t got = ::read(fd, buf.data() + end, buf.size() - end);
+      if (got > 0) {
+        end += static_cast<std::size_t>(got);
+        return true;
+      }
+      if (got == 0) {
+        eof = true;
+        return false;
+      }
+      if (errno != EINTR) throw InputError(ErrorKind::kIo, name, 0, 0, "read failed");
+    }
+  }
+};
+
+CsvFile::CsvFile() = default;
+CsvFile::CsvFile(CsvFile&&) noexcept = default;
+CsvFile& CsvFile::operator=(CsvFile&&) noexcept = default;
+CsvFile::~CsvFile() = default;
+
+const char* CsvFile::data() const {
+  if (stream_) return stream_->buf.data();
+  return map_ ? map_->data : text_.data();
+}
+std::size_t CsvFile::size() const {
+  if (stream_) return stream_->end;
+  return map_ ? map_->size : text_.size();
+}
+
+void CsvFile::requireWhole(const char* what) const {
+  if (stream_) throw std::logic_error(std::string("CsvFile::") + what + ": not for a file opened with openStream (" + name_ + ")");
+}
 
 CsvFile CsvFile::open(const std::filesystem::path& path, std::string display_name) {
   CsvFile f;
@@ -142,6 +200,102 @@ CsvFile CsvFile::fromString(std::string text, std::string display_name) {
   return f;
 }
 
+CsvFile CsvFile::openStream(const std::filesystem::path& path, std::string display_name, std::size_t buffer_bytes) {
+  CsvFile f;
+  f.name_ = display_name.empty() ? path.string() : std::move(display_name);
+  auto s = std::make_unique<Stream>();
+  s->fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (s->fd < 0) throw InputError(ErrorKind::kIo, f.name_, 0, 0, "cannot open file for reading");
+  struct stat st {};
+  if (::fstat(s->fd, &st) == 0 && S_ISREG(st.st_mode)) s->file_bytes = static_cast<std::size_t>(st.st_size);
+  s->buf.resize(std::max<std::size_t>(buffer_bytes, 4096));
+  // The header line whole (a longer one grows the buffer).
+  while (!std::memchr(s->buf.data(), '\n', s->end) && s->fill(f.name_)) {
+  }
+  f.stream_ = std::move(s);
+  f.parseHeader();
+  f.stream_->begin = f.stream_->chunk_begin = f.stream_->chunk_end = f.data_begin_;
+  f.stream_->consumed = f.data_begin_;
+  return f;
+}
+
+std::size_t CsvFile::bytesRead() const { return stream_ ? stream_->consumed : size(); }
+std::size_t CsvFile::fileBytes() const { return stream_ ? stream_->file_bytes : size(); }
+
+std::size_t CsvFile::readRows(int time_column, const std::vector<ColumnSink>& sinks, std::size_t max_rows) {
+  if (!stream_) throw std::logic_error("CsvFile::readRows: the file was not opened with openStream (" + name_ + ")");
+  if (sinks.size() != columns_.size())
+    throw std::invalid_argument("CsvFile::readRows: one sink per column expected (" + name_ + ")");
+  if (max_rows == 0) throw std::invalid_argument("CsvFile::readRows: max_rows must be > 0 (" + name_ + ")");
+  Stream& s = *stream_;
+  if (s.failed) throw std::logic_error("CsvFile::readRows: " + name_ + " is not to be read on after an error");
+  // Whole lines, at most max_rows of them: after the max_rows-th '\n', or the file's end.
+  std::size_t cut = 0;
+  while (true) {
+    const char* const base = s.buf.data();
+    const char* p = base + s.begin + s.scanned;
+    const char* const e = base + s.end;
+    std::size_t lines = s.scanned_lines;
+    while (lines < max_rows && p < e) {
+      const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(e - p)));
+      if (!nl) {
+        p = e;
+        break;
+      }
+      p = nl + 1;
+      ++lines;
+    }
+    if (lines == max_rows) {
+      cut = static_cast<std::size_t>(p - base);
+      break;
+    }
+    s.scanned = s.end - s.begin;
+    s.scanned_lines = lines;
+    bool more = false;
+    try {
+      more = s.fill(name_);
+    } catch (...) {
+      s.failed = true;
+      throw;
+    }
+    if (!more) {
+      cut = s.end;  // the last lines, the last perhaps without a line end
+      break;
+    }
+  }
+  s.scanned = 0;
+  s.scanned_lines = 0;
+  if (cut == s.begin) {
+    if (rows_ == 0) {
+      s.failed = true;
+      throw InputError(ErrorKind::kEmptyFile, name_, 2, 1, "header only: expected at least one data row");
+    }
+    return 0;
+  }
+  Block b;
+  b.begin = s.buf.data() + s.begin;
+  b.end = s.buf.data() + cut;
+  b.row0 = rows_;
+  parseBlock(b, time_column, sinks.data(), rows_);
+  s.chunk_begin = s.begin;
+  s.chunk_end = cut;
+  s.chunk_row0 = rows_;
+  try {
+    checkBoundary(b, s.have_t, s.t_last, time_column);
+  } catch (...) {
+    s.failed = true;
+    throw;
+  }
+  if (b.have_t_first) {
+    s.have_t = true;
+    s.t_last = b.t_last;
+  }
+  rows_ += b.rows;
+  s.consumed += cut - s.begin;
+  s.begin = cut;
+  return b.rows;
+}
+
 int CsvFile::columnIndex(std::string_view column) const {
   for (std::size_t i = 0; i < columns_.size(); ++i)
     if (columns_[i] == column) return static_cast<int>(i);
@@ -176,6 +330,7 @@ void CsvFile::parseHeader() {
 }
 
 std::size_t CsvFile::countLines(int threads) const {
+  requireWhole("countLines");
   if (lines_ == static_cast<std::size_t>(-1)) {
     // Counted per segment, so that the row index of any line start is found by scanning one
     // segment at most (newlinesBefore); the segments are split between the threads.
@@ -232,6 +387,7 @@ std::size_t CsvFile::newlinesBefore(const char* q) const {
 }
 
 void CsvFile::parseRows(int time_column, int threads) {
+  requireWhole("parseRows");
   const std::size_t ncols = columns_.size();
   const std::size_t n = countLines();
   values_.assign(n * ncols, 0.0);
@@ -250,7 +406,7 @@ void CsvFile::parseRows(int time_column, int threads) {
 // '\n'). The checks, their order and the error positions are those of a single pass over the file;
 // the only thing a block cannot check is its first row's time against the previous block's last,
 // which the merge in parseRowsInto does.
-void CsvFile::parseBlock(Block& b, int time_column, const ColumnSink* sinks) const {
+void CsvFile::parseBlock(Block& b, int time_column, const ColumnSink* sinks, std::size_t sink_row0) const {
   try {
     const std::size_t ncols = columns_.size();
     const char* p = b.begin;
@@ -318,7 +474,7 @@ void CsvFile::parseBlock(Block& b, int time_column, const ColumnSink* sinks) con
           have_prev = true;
         }
         const ColumnSink& s = sinks[c];
-        s.base[row * s.stride] = v;
+        s.base[(row - sink_row0) * s.stride] = v;
       }
       // Skip the line ending.
       if (p < end && *p == '\r') ++p;
@@ -334,6 +490,7 @@ void CsvFile::parseBlock(Block& b, int time_column, const ColumnSink* sinks) con
 
 void CsvFile::parseRowsInto(int time_column, const std::vector<ColumnSink>& sinks, int threads,
                             std::size_t min_block_bytes) {
+  requireWhole("parseRowsInto");
   if (sinks.size() != columns_.size())
     throw std::invalid_argument("CsvFile::parseRowsInto: one sink per column expected (" + name_ + ")");
   rows_ = 0;
@@ -367,6 +524,7 @@ void CsvFile::parseRowsInto(int time_column, const std::vector<ColumnSink>& sink
 
 void CsvFile::parseRowsInOrder(int time_column, const std::vector<ColumnSink>& sinks,
                                const std::function<void(std::size_t)>& rows_done, std::size_t block_bytes) {
+  requireWhole("parseRowsInOrder");
   if (sinks.size() != columns_.size())
     throw std::invalid_argument("CsvFile::parseRowsInOrder: one sink per column expected (" + name_ + ")");
   rows_ = 0;
@@ -411,14 +569,18 @@ std::vector<CsvFile::Block> CsvFile::splitBlocks(std::size_t k) const {
 // its first row's time when that parsed), then block i's own first error. Called in file order
 // after blocks 0..i-1 passed, this throws the error a single pass would.
 void CsvFile::checkBlock(const std::vector<Block>& blocks, std::size_t i, int time_column) const {
-  const Block& b = blocks[i];
-  if (i > 0 && time_column >= 0 && b.have_t_first && !(b.t_first > blocks[i - 1].t_last))
+  checkBoundary(blocks[i], i > 0, i > 0 ? blocks[i - 1].t_last : 0.0, time_column);
+}
+
+void CsvFile::checkBoundary(const Block& b, bool have_prev, double prev_t_last, int time_column) const {
+  if (have_prev && time_column >= 0 && b.have_t_first && !(b.t_first > prev_t_last))
     throw InputError(ErrorKind::kTimeNotIncreasing, name_, lineOfRow(b.row0), b.t_first_column,
-                     timeMessage(b.t_first, blocks[i - 1].t_last));
+                     timeMessage(b.t_first, prev_t_last));
   if (b.error) std::rethrow_exception(b.error);
 }
 
 std::optional<double> CsvFile::lastLineValue(int c) const {
+  requireWhole("lastLineValue");
   if (c < 0 || c >= numColumns()) return std::nullopt;
   const char* const begin = data() + data_begin_;
   const char* end = data() + size();
@@ -451,8 +613,21 @@ const char* CsvFile::rowStart(std::size_t row) const {
 }
 
 InputError CsvFile::errorAt(ErrorKind kind, std::size_t row, int c, const std::string& message) const {
-  const char* const end = data() + size();
-  const char* const start = rowStart(row);
+  const char* end = data() + size();
+  const char* start = nullptr;
+  if (stream_) {
+    // A row of the last readRows() call: its lines are still in the buffer.
+    const Stream& s = *stream_;
+    if (row < s.chunk_row0 || row >= rows_) throw std::logic_error("CsvFile::errorAt: row not in the last chunk read (" + name_ + ")");
+    start = data() + s.chunk_begin;
+    end = data() + s.chunk_end;
+    for (std::size_t r = s.chunk_row0; r < row && start < end; ++r) {
+      const char* nl = static_cast<const char*>(std::memchr(start, '\n', static_cast<std::size_t>(end - start)));
+      start = nl ? nl + 1 : end;
+    }
+  } else {
+    start = rowStart(row);
+  }
   const char* p = start;
   for (int k = 0; k < c; ++k) {
     p = fieldEnd(p, end);

@@ -12,6 +12,7 @@
 
 #include "proprio/core/error.hpp"
 #include "proprio/datasets/csv.hpp"
+#include "test_util.hpp"
 
 using namespace proprio;
 using namespace proprio::data;
@@ -94,6 +95,37 @@ std::string referenceFixed(double v, int decimals) {
   }
   if (s == "-0") s = "0";
   return s;
+}
+
+/// Valid files and files with one defect each (every kind of error, at every place of a line).
+std::vector<std::string> corpusTexts() {
+  std::vector<std::string> texts = {"t,a,b\n0,1.5,-2\n1,2e-3,7\n2,3,4\n3,5,6\n", "t,a,b\r\n0,1.5,-2\r\n1,2e-3,7\r\n2,1,1",
+                                    "t,a\n0,1\n1,zz\n", "t,a\n0,1\n1,12 \n", "t,a,b\n0,1\n", "t,a,b\n0,1,\n",
+                                    "t,a\n0,1,2\n", "t,a\n0,1\n\n1,2\n", "t,a\n0,1\n\n", "t,a\n0.5,1\n0.25,2\n",
+                                    "t,a\n0.5,1\n0.5,2\n", "t,a\r\n0,1\r\n1,x\r\n", "t,a\n0,1\n1,2\n2,3\n1,4\n",
+                                    "t,a\n0,1\n1,2\n1,x\n", "t,a\n0,1\n1,2\n1,2,3\n", "t,a\n0,1\n1,2\nx,2\n",
+                                    "a,t\n1,0\n2,1\n3,1\n", "a,t\n1,0\n2,1\n3,1,\n", "a,t\n1,0\n2,1\nq,1\n",
+                                    "a,t\n1,0\n2,1\n3,0.5 x\n"};
+  // Random larger files with one defect each.
+  std::mt19937 rng(5);
+  for (int i = 0; i < 60; ++i) {
+    std::string t = "t,a,b,c\n";
+    const int rows = 40;
+    const int bad = static_cast<int>(rng() % rows);
+    const int kind = static_cast<int>(rng() % 6);
+    for (int r = 0; r < rows; ++r) {
+      const double tr = r == bad && kind == 0 ? r - 1.5 : r;
+      t += std::to_string(tr) + "," + std::to_string(rng() % 1000) + "." + std::to_string(rng() % 100);
+      if (r == bad && kind == 1) t += ",x";
+      if (r == bad && kind == 2) t += ",1,2,3";
+      if (r == bad && kind == 3) t += "\n";
+      if (r != bad || kind > 3) t += ",1e-3,-2";
+      if (r == bad && kind == 4) t += " ";
+      t += r + 1 == rows && kind == 5 ? "" : "\n";
+    }
+    texts.push_back(t);
+  }
+  return texts;
 }
 
 }  // namespace
@@ -211,32 +243,7 @@ TEST(Csv, WriterRefusesNonFinite) {
 TEST(Csv, ThreadedParseEqualsSingleThreaded) {
   // Every error case above and valid files, split into blocks at every line: the same values and
   // the same first error (kind, line, column, message) as one pass.
-  std::vector<std::string> texts = {"t,a,b\n0,1.5,-2\n1,2e-3,7\n2,3,4\n3,5,6\n", "t,a,b\r\n0,1.5,-2\r\n1,2e-3,7\r\n2,1,1",
-                                    "t,a\n0,1\n1,zz\n", "t,a\n0,1\n1,12 \n", "t,a,b\n0,1\n", "t,a,b\n0,1,\n",
-                                    "t,a\n0,1,2\n", "t,a\n0,1\n\n1,2\n", "t,a\n0,1\n\n", "t,a\n0.5,1\n0.25,2\n",
-                                    "t,a\n0.5,1\n0.5,2\n", "t,a\r\n0,1\r\n1,x\r\n", "t,a\n0,1\n1,2\n2,3\n1,4\n",
-                                    "t,a\n0,1\n1,2\n1,x\n", "t,a\n0,1\n1,2\n1,2,3\n", "t,a\n0,1\n1,2\nx,2\n",
-                                    "a,t\n1,0\n2,1\n3,1\n", "a,t\n1,0\n2,1\n3,1,\n", "a,t\n1,0\n2,1\nq,1\n",
-                                    "a,t\n1,0\n2,1\n3,0.5 x\n"};
-  // Random larger files with one defect each.
-  std::mt19937 rng(5);
-  for (int i = 0; i < 60; ++i) {
-    std::string t = "t,a,b,c\n";
-    const int rows = 40;
-    const int bad = static_cast<int>(rng() % rows);
-    const int kind = static_cast<int>(rng() % 6);
-    for (int r = 0; r < rows; ++r) {
-      const double tr = r == bad && kind == 0 ? r - 1.5 : r;
-      t += std::to_string(tr) + "," + std::to_string(rng() % 1000) + "." + std::to_string(rng() % 100);
-      if (r == bad && kind == 1) t += ",x";
-      if (r == bad && kind == 2) t += ",1,2,3";
-      if (r == bad && kind == 3) t += "\n";
-      if (r != bad || kind > 3) t += ",1e-3,-2";
-      if (r == bad && kind == 4) t += " ";
-      t += r + 1 == rows && kind == 5 ? "" : "\n";
-    }
-    texts.push_back(t);
-  }
+  const std::vector<std::string> texts = corpusTexts();
   for (const auto& text : texts) {
     SCOPED_TRACE(text);
     const int tc = text[0] == 't' ? 0 : 1;
@@ -244,6 +251,65 @@ TEST(Csv, ThreadedParseEqualsSingleThreaded) {
     for (int threads : {2, 3, 4, 7})
       for (std::size_t block : {std::size_t{1}, std::size_t{5}, std::size_t{13}}) expectSameParse(one, parseWith(text, tc, threads, block));
   }
+}
+
+TEST(Csv, StreamedReadEqualsTheWholeFileParse) {
+  // A file opened with openStream and read a few rows at a time, with a buffer smaller than a
+  // line or larger than the file: the same values and the same first error as the whole-file
+  // parse, whatever the rows per call.
+  std::vector<std::string> texts = corpusTexts();
+  texts.push_back("");       // empty
+  texts.push_back("\n");     // no header
+  texts.push_back("t,a\n");  // header only
+  texts.push_back("t,a\n0," + std::string(300, '1') + "\n1,2\n");  // a line longer than the buffer
+  const auto dir = test::tempDir("csv_stream");
+  std::filesystem::create_directories(dir);
+  for (const auto& text : texts) {
+    SCOPED_TRACE(text);
+    const int tc = text[0] == 't' ? 0 : 1;
+    const Parsed whole = parseWith(text, tc, 1, 1);
+    test::spit(dir / "x.csv", text);
+    for (std::size_t buffer : {std::size_t{8}, std::size_t{64}, std::size_t{1} << 20})
+      for (std::size_t max_rows : {std::size_t{1}, std::size_t{2}, std::size_t{3}, std::size_t{1000}}) {
+        SCOPED_TRACE(std::to_string(buffer) + " bytes, " + std::to_string(max_rows) + " rows");
+        Parsed streamed;
+        try {
+          CsvFile f = CsvFile::openStream(dir / "x.csv", "x.csv", buffer);
+          ASSERT_TRUE(f.isStream());
+          const auto nc = static_cast<std::size_t>(f.numColumns());
+          std::vector<double> chunk(max_rows * nc, -7.0);
+          std::vector<CsvFile::ColumnSink> sinks(nc);
+          for (std::size_t c = 0; c < nc; ++c) sinks[c] = {chunk.data() + c, nc};
+          while (const std::size_t n = f.readRows(tc, sinks, max_rows)) {
+            ASSERT_LE(n, max_rows);
+            streamed.values.insert(streamed.values.end(), chunk.begin(), chunk.begin() + static_cast<long>(n * nc));
+          }
+          EXPECT_EQ(f.rows() * nc, streamed.values.size());
+          EXPECT_EQ(f.bytesRead(), text.size());
+          EXPECT_EQ(f.fileBytes(), text.size());
+          EXPECT_THROW(f.countLines(), std::logic_error);  // not for a stream
+        } catch (const InputError& e) {
+          streamed.error = e;
+        }
+        expectSameParse(whole, streamed);
+      }
+  }
+}
+
+TEST(Csv, StreamedErrorAtNamesTheRowOfTheLastChunk) {
+  const auto dir = test::tempDir("csv_stream_error_at");
+  std::filesystem::create_directories(dir);
+  test::spit(dir / "y.csv", "t,a,b\n0,1,2\n1,333,44\n2,5,6\n");
+  CsvFile f = CsvFile::openStream(dir / "y.csv", "y.csv");
+  std::vector<double> v(6);
+  const std::vector<CsvFile::ColumnSink> sinks{{v.data(), 3}, {v.data() + 1, 3}, {v.data() + 2, 3}};
+  ASSERT_EQ(f.readRows(0, sinks, 1), 1u);
+  ASSERT_EQ(f.readRows(0, sinks, 2), 2u);  // rows 1 and 2
+  const InputError e = f.errorAt(ErrorKind::kBadValue, 1, 2, "msg");
+  EXPECT_EQ(e.line(), 3);
+  EXPECT_EQ(e.column(), 7);
+  EXPECT_EQ(f.errorAt(ErrorKind::kBadValue, 2, 1, "msg").line(), 4);
+  EXPECT_THROW(f.errorAt(ErrorKind::kBadValue, 0, 0, "msg"), std::logic_error);  // an earlier chunk
 }
 
 TEST(Csv, CountLinesIsTheRowCountOfAValidFile) {

@@ -5,7 +5,9 @@
 // splits the header, and then parses every data row with std::from_chars (no iostreams per field)
 // either into one row-major array of doubles (parseRows) or straight into the caller's storage
 // (parseRowsInto, no intermediate copy), optionally on several threads, each parsing a block of
-// whole lines. Every error is an InputError naming the file, the 1-based line and the 1-based byte
+// whole lines. A file opened with openStream() is read front to back instead, a bounded number
+// of rows at a time (readRows), in memory that does not grow with the file: the same parser, the
+// same checks and the same errors. Every error is an InputError naming the file, the 1-based line and the 1-based byte
 // column of the offending field and saying what was expected; with several threads the error
 // reported is the same one a single thread reports (the first in file order). CsvWriter formats
 // numbers in shortest round-trip form (std::to_chars), so a value read back is bit-identical to the
@@ -43,6 +45,15 @@ class CsvFile {
   static CsvFile open(const std::filesystem::path& path, std::string display_name = {});
   /// The same from text in memory.
   static CsvFile fromString(std::string text, std::string display_name);
+  /// Opens `path` to be read front to back by readRows(), in memory that does not grow with the
+  /// file (read(2) into a buffer of about `buffer_bytes` of whole lines, grown only for a longer
+  /// line): only the header line is read now, with open()'s errors. parseRows, parseRowsInto,
+  /// parseRowsInOrder, countLines and lastLineValue are for files opened whole.
+  static CsvFile openStream(const std::filesystem::path& path, std::string display_name = {},
+                            std::size_t buffer_bytes = std::size_t{1} << 20);
+  CsvFile(CsvFile&&) noexcept;
+  CsvFile& operator=(CsvFile&&) noexcept;
+  ~CsvFile();
 
   const std::string& name() const { return name_; }
   const std::vector<std::string>& columns() const { return columns_; }
@@ -82,6 +93,19 @@ class CsvFile {
   /// does not parse or there is none; parseRows then reports why.
   std::optional<double> lastLineValue(int c) const;
 
+  /// A file opened with openStream(): parses its next data rows, at most `max_rows` (> 0), into
+  /// `sinks` (one per column; row r of this call at base[r * stride]) and returns how many; 0 at
+  /// the end of the file. The checks, and the first error with its line and column, are those of
+  /// parseRowsInto over the whole file (time increasing across calls too; a file without data
+  /// rows throws kEmptyFile at the first call). After an error the file is not to be read on.
+  std::size_t readRows(int time_column, const std::vector<ColumnSink>& sinks, std::size_t max_rows);
+  bool isStream() const { return stream_ != nullptr; }
+  /// A stream's bytes consumed by readRows so far (header included) and the file's size (0 when
+  /// unknown, e.g. a pipe): for progress.
+  std::size_t bytesRead() const;
+  std::size_t fileBytes() const;
+
+  /// Data rows parsed so far (all of them after a whole-file parse).
   std::size_t rows() const { return rows_; }
   /// Row-major values: row r, column c at values()[r * numColumns() + c].
   const std::vector<double>& values() const { return values_; }
@@ -90,7 +114,8 @@ class CsvFile {
   /// 1-based file line of data row r.
   int lineOfRow(std::size_t row) const { return static_cast<int>(row) + 2; }
   /// An InputError at data row r, column c (its line and the byte column of the field; finding the
-  /// line scans the file, which is fine for an error).
+  /// line scans the file, which is fine for an error). For a stream, r must be a row of the last
+  /// readRows() call.
   InputError errorAt(ErrorKind kind, std::size_t row, int c, const std::string& message) const;
   /// An InputError at header column c.
   InputError headerError(ErrorKind kind, int c, const std::string& message) const;
@@ -100,11 +125,16 @@ class CsvFile {
  private:
   struct Mapping;
   struct Block;
-  CsvFile() = default;
+  struct Stream;
+  CsvFile();
   const char* data() const;
   std::size_t size() const;
   void parseHeader();
-  void parseBlock(Block& b, int time_column, const ColumnSink* sinks) const;
+  void requireWhole(const char* what) const;
+  /// Parses the lines of b into the sinks, data row r at base[(r - sink_row0) * stride].
+  void parseBlock(Block& b, int time_column, const ColumnSink* sinks, std::size_t sink_row0 = 0) const;
+  /// Block b's first time against the previous block's last (when there is one), then b's own error.
+  void checkBoundary(const Block& b, bool have_prev, double prev_t_last, int time_column) const;
   std::vector<Block> splitBlocks(std::size_t k) const;
   /// The boundary time check of block i against block i - 1, then block i's own error.
   void checkBlock(const std::vector<Block>& blocks, std::size_t i, int time_column) const;
@@ -123,6 +153,7 @@ class CsvFile {
   mutable std::size_t segment_bytes_ = 1;
   mutable std::vector<std::size_t> segment_newlines_;  ///< '\n' per segment of the data lines
   std::vector<double> values_;
+  std::unique_ptr<Stream> stream_;  ///< openStream(): the file descriptor, buffer and position
 };
 
 /// Builds CSV text: header(), then fields row by row, then str(). field() writes numbers in
