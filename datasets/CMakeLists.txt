@@ -1,10 +1,12 @@
-# Dataset format v1: in-memory types, strict reader, atomic writer, playback.
+# Dataset format v1: in-memory types, strict reader, atomic writer, playback, the estimator
+# output files and their threaded writer.
 proprio_library(NAME datasets
   SOURCES
     src/dataset.cpp
     src/csv.cpp
     src/io_util.cpp
     src/outputs.cpp
+    src/output_writer.cpp
     src/reader.cpp
     src/writer.cpp
     src/summary.cpp

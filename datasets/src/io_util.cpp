@@ -97,15 +97,16 @@ std::uint8_t flagValue(const CsvFile& csv, std::size_t row, int c, double v) {
                     "column '" + csv.columns()[static_cast<std::size_t>(c)] + "' is a flag: expected 0 or 1");
 }
 
-AtomicFileWriter::AtomicFileWriter(std::filesystem::path path) : path_(std::move(path)) {
+AtomicFileWriter::AtomicFileWriter(std::filesystem::path path, std::filesystem::path display)
+    : path_(std::move(path)), label_(display.empty() ? path_.string() : display.string()) {
   static std::atomic<unsigned> counter{0};
   std::error_code ec;
   const std::filesystem::path parent = path_.parent_path();
   if (!parent.empty()) std::filesystem::create_directories(parent, ec);
-  if (ec) throw InputError(ErrorKind::kIo, path_.string(), 0, 0, "cannot create folder: " + ec.message());
+  if (ec) throw InputError(ErrorKind::kIo, label_, 0, 0, "cannot create folder: " + ec.message());
   tmp_ = path_.string() + ".part." + std::to_string(::getpid()) + "." + std::to_string(counter++);
   fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
-  if (fd_ < 0) throw InputError(ErrorKind::kIo, path_.string(), 0, 0, std::string("cannot open for writing: ") + std::strerror(errno));
+  if (fd_ < 0) throw InputError(ErrorKind::kIo, label_, 0, 0, std::string("cannot open for writing: ") + std::strerror(errno));
 }
 
 AtomicFileWriter::~AtomicFileWriter() {
@@ -122,7 +123,7 @@ void AtomicFileWriter::write(std::string_view bytes) {
     const ssize_t n = ::write(fd_, p, left);
     if (n < 0) {
       if (errno == EINTR) continue;
-      throw InputError(ErrorKind::kIo, path_.string(), 0, 0, std::string("write failed: ") + std::strerror(errno));
+      throw InputError(ErrorKind::kIo, label_, 0, 0, std::string("write failed: ") + std::strerror(errno));
     }
     p += n;
     left -= static_cast<std::size_t>(n);
@@ -136,13 +137,13 @@ void AtomicFileWriter::commit(CsvWriter& w) {
   fd_ = -1;
   if (::close(fd) != 0) {
     ::unlink(tmp_.c_str());
-    throw InputError(ErrorKind::kIo, path_.string(), 0, 0, std::string("write failed: ") + std::strerror(errno));
+    throw InputError(ErrorKind::kIo, label_, 0, 0, std::string("write failed: ") + std::strerror(errno));
   }
   std::error_code ec;
   std::filesystem::rename(tmp_, path_, ec);
   if (ec) {
     ::unlink(tmp_.c_str());
-    throw InputError(ErrorKind::kIo, path_.string(), 0, 0, "cannot rename into place: " + ec.message());
+    throw InputError(ErrorKind::kIo, label_, 0, 0, "cannot rename into place: " + ec.message());
   }
 }
 

@@ -81,10 +81,11 @@ std::uint8_t flagValue(const CsvFile& csv, std::size_t row, int c, double v);
 /// A file written piece by piece to a temporary sibling (`<name>.part.<pid>.<n>`) and renamed
 /// to `path` by commit(), so that a long output never sits in memory whole and is still never seen
 /// half-written (the streaming counterpart of core's writeFileAtomic). Destroyed uncommitted, the
-/// temporary is removed. Errors are InputError(kIo) naming `path`.
+/// temporary is removed. Errors are InputError(kIo) naming `display` (default: `path`), never
+/// the temporary.
 class AtomicFileWriter {
  public:
-  explicit AtomicFileWriter(std::filesystem::path path);
+  explicit AtomicFileWriter(std::filesystem::path path, std::filesystem::path display = {});
   ~AtomicFileWriter();
   AtomicFileWriter(const AtomicFileWriter&) = delete;
   AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
@@ -102,6 +103,7 @@ class AtomicFileWriter {
 
  private:
   std::filesystem::path path_;
+  std::string label_;  ///< what errors name
   std::filesystem::path tmp_;
   int fd_ = -1;
 };

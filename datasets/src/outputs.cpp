@@ -26,6 +26,8 @@ constexpr int kWeightDecimals = 9;    ///< soft-contact probabilities
 /// Text a writer accumulates before it goes to the file (the buffer is reused).
 constexpr std::size_t kChunkBytes = std::size_t{1} << 20;
 constexpr std::size_t kWriterReserve = kChunkBytes + (std::size_t{1} << 16);
+/// A piece writer starts small and grows to its pieces' size (then is reused).
+constexpr std::size_t kPieceReserve = std::size_t{1} << 18;
 
 /// Optional Vec3 blocks of trajectory.csv in file order, with their member.
 struct TrajBlock {
@@ -117,7 +119,7 @@ void Trajectory::reserve(std::size_t n, bool with_biases, bool with_covariance) 
 // One State for every Rows type; each specialisation uses the members it needs.
 template <class Rows>
 struct OutputFileStream<Rows>::State {
-  std::filesystem::path path;
+  std::filesystem::path path;  ///< what errors name
   detail::AtomicFileWriter file;
   char sep;
   CsvWriter w;  ///< the header, then the rows append() formats
@@ -125,8 +127,11 @@ struct OutputFileStream<Rows>::State {
   std::vector<std::size_t> blocks;  ///< trajectory.csv: optional blocks present, in file order
   std::vector<std::string> feet;    ///< contacts.csv: feet in column order
   bool with_weight = false;         ///< contacts.csv: .weight columns
-  State(const std::filesystem::path& p, char separator)
-      : path(p), file(p), sep(separator), w(fileLabel(p), kWriterReserve, separator) {}
+  State(const std::filesystem::path& p, const std::filesystem::path& display, char separator)
+      : path(display.empty() ? p : display),
+        file(p, path),
+        sep(separator),
+        w(fileLabel(path), kWriterReserve, separator) {}
 };
 
 template <class Rows>
@@ -151,7 +156,7 @@ void OutputFileStream<Rows>::commit() {
 
 template <class Rows>
 std::unique_ptr<CsvWriter> OutputFileStream<Rows>::pieceWriter() const {
-  return std::make_unique<CsvWriter>(fileLabel(s_->path), kWriterReserve, s_->sep);
+  return std::make_unique<CsvWriter>(fileLabel(s_->path), kPieceReserve, s_->sep);
 }
 
 template <class Rows>
@@ -170,9 +175,10 @@ void OutputFileStream<Rows>::write(const CsvWriter& piece) {
 // trajectory.csv and .tum
 // ------------------------------------------------------------------------------------------------
 template <>
-OutputFileStream<Trajectory>::OutputFileStream(const std::filesystem::path& path, const Trajectory& layout, bool tum) {
-  checkTrajectory(layout, path);
-  s_ = std::make_unique<State>(path, tum ? ' ' : ',');
+OutputFileStream<Trajectory>::OutputFileStream(const std::filesystem::path& path, const Trajectory& layout, bool tum,
+                                               const std::filesystem::path& display) {
+  checkTrajectory(layout, display.empty() ? path : display);
+  s_ = std::make_unique<State>(path, display, tum ? ' ' : ',');
   s_->tum = tum;
   if (tum) return;  // no header
   std::vector<std::string> cols{"t", "px", "py", "pz", "qw", "qx", "qy", "qz", "vx", "vy", "vz"};
@@ -289,9 +295,9 @@ void checkContacts(const ContactEstimates& c, const std::filesystem::path& path)
 
 template <>
 OutputFileStream<ContactEstimates>::OutputFileStream(const std::filesystem::path& path, const ContactEstimates& layout,
-                                                     bool /*tum*/) {
-  checkContacts(layout, path);
-  s_ = std::make_unique<State>(path, ',');
+                                                     bool /*tum*/, const std::filesystem::path& display) {
+  checkContacts(layout, display.empty() ? path : display);
+  s_ = std::make_unique<State>(path, display, ',');
   s_->feet = layout.feet;
   s_->with_weight = layout.weight.size() != 0;
   std::vector<std::string> cols{"t"};
@@ -409,9 +415,9 @@ void checkLegOdometry(const LegOdometryLog& lo, const std::filesystem::path& pat
 
 template <>
 OutputFileStream<LegOdometryLog>::OutputFileStream(const std::filesystem::path& path, const LegOdometryLog& layout,
-                                                   bool /*tum*/) {
-  checkLegOdometry(layout, path);
-  s_ = std::make_unique<State>(path, ',');
+                                                   bool /*tum*/, const std::filesystem::path& display) {
+  checkLegOdometry(layout, display.empty() ? path : display);
+  s_ = std::make_unique<State>(path, display, ',');
   s_->w.header({"t", "vx_b", "vy_b", "vz_b", "vx_w", "vy_w", "vz_w", "n_stance"});
 }
 

@@ -62,11 +62,15 @@ struct LegOdometryLog {
 /// thread may write later rows of the same object meanwhile if it does not resize it. The file
 /// appears at `path` only on commit() (atomic); destroyed without commit() it leaves nothing.
 /// The write* functions below are one append() of every row. `Rows` is Trajectory
-/// (trajectory.csv, or trajectory.tum with `tum`), ContactEstimates or LegOdometryLog.
+/// (trajectory.csv, or trajectory.tum with `tum`), ContactEstimates or LegOdometryLog. Errors name
+/// `display` (the file's final path when `path` is in a folder to be renamed; default: `path`),
+/// never the temporary file. OutputWriter (output_writer.hpp) writes an estimator's four files
+/// with these, in pieces, on several threads.
 template <class Rows>
 class OutputFileStream {
  public:
-  OutputFileStream(const std::filesystem::path& path, const Rows& layout, bool tum = false);
+  OutputFileStream(const std::filesystem::path& path, const Rows& layout, bool tum = false,
+                   const std::filesystem::path& display = {});
   ~OutputFileStream();
   OutputFileStream(const OutputFileStream&) = delete;
   OutputFileStream& operator=(const OutputFileStream&) = delete;
