@@ -1,5 +1,5 @@
-# Dataset format v1: in-memory types, strict reader, atomic writer, playback, the estimator
-# output files and their threaded writer.
+# Dataset format v1: in-memory types, strict reader, atomic writer, playback, streaming readers,
+# the estimator output files and their threaded writer.
 proprio_library(NAME datasets
   SOURCES
     src/dataset.cpp
@@ -11,6 +11,7 @@ proprio_library(NAME datasets
     src/writer.cpp
     src/summary.cpp
     src/playback.cpp
+    src/stream.cpp
   DEPS proprio::legged)
 
 # The simulator (proprio::sim) and the evaluation tools (proprio::eval) live in sub-folders.

@@ -1,6 +1,6 @@
 // The paper's causal estimator (proprio::filter::ProprioFilter) as a `proprio run` estimator:
-// reads the `filter:` section of the configuration and streams the dataset through the filter
-// (runOverDataset), its rows going to `proprio run`'s output channel while it runs.
+// reads the `filter:` section of the configuration and makes the filter for the dataset's robot
+// and IMU mount.
 #include <yaml-cpp/yaml.h>
 
 #include "estimators.hpp"
@@ -11,23 +11,21 @@ namespace proprio::cli {
 
 namespace {
 
-EstimatorOutput runFilter(const data::Dataset& ds, const YAML::Node& section, const std::string& file,
-                          nlohmann::json& used_config, const std::function<void(double)>& progress,
-                          OutputChannel* channel) {
+std::unique_ptr<legged::Estimator> makeFilter(const data::DatasetHead& ds, const YAML::Node& section, const std::string& file,
+                                              nlohmann::json& used_config) {
   const filter::FilterOptions options = filter::filterOptionsFromYaml(section, file);
   used_config = yamlToJson(YAML::Load(filter::filterOptionsToYaml(options)));
   ImuExtrinsics mount;
   mount.R_b_imu = ds.meta.R_b_imu;
   mount.p_b_imu = ds.meta.p_b_imu;
-  filter::ProprioFilter f(ds.robot, mount, options);
-  return runOverDataset(f, ds, progress, channel);
+  return std::make_unique<filter::ProprioFilter>(ds.robot, mount, options);
 }
 
 PROPRIO_ESTIMATOR({"filter",
                    "The paper's causal estimator: GRF contact, leg odometry, NLO + XKF attitude, LTV KF",
                    10,
                    [] { return filter::filterOptionsToYaml(filter::FilterOptions{}); },
-                   runFilter});
+                   makeFilter});
 
 }  // namespace
 

@@ -67,8 +67,8 @@ void checkQuaternion(const CsvFile& csv, std::size_t row, int qw_column, Quat& q
 /// The doubles of a vector of Vec3 / Quat (x, y, z per Vec3; x, y, z, w per Quat, Eigen's
 /// order), for CsvFile::ColumnSink.
 static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Quat) == 4 * sizeof(double));
-inline double* vec3Data(std::vector<Vec3>& v) { return reinterpret_cast<double*>(v.data()); }
-inline double* quatData(std::vector<Quat>& v) { return reinterpret_cast<double*>(v.data()); }
+inline double* vec3Data(Vec3* v) { return reinterpret_cast<double*>(v); }
+inline double* quatData(Quat* q) { return reinterpret_cast<double*>(q); }
 
 /// The time column as a vector.
 std::vector<double> timeColumn(const CsvFile& csv, int t_col);

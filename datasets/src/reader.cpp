@@ -1,13 +1,11 @@
 // Strict reader of dataset format v1 (datasets/FORMAT.md).
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <set>
 #include <thread>
 
-#include <sys/resource.h>
 
 #include "io_util.hpp"
 #include "proprio/core/robot_loader.hpp"
@@ -147,35 +145,46 @@ DatasetMeta readMeta(const fs::path& meta_path) {
   return meta;
 }
 
+ImuColumns imuColumns(const CsvFile& csv) {
+  HeaderSchema schema(csv);
+  ImuColumns c;
+  c.t = schema.require("t");
+  c.gyro = schema.requireBlock({"gyro_x", "gyro_y", "gyro_z"});
+  c.acc = schema.requireBlock({"acc_x", "acc_y", "acc_z"});
+  schema.check("t,gyro_x,gyro_y,gyro_z,acc_x,acc_y,acc_z");
+  return c;
+}
+
+std::vector<CsvFile::ColumnSink> imuSinks(const CsvFile& csv, const ImuColumns& c, double* t, Vec3* gyro, Vec3* acc) {
+  std::vector<CsvFile::ColumnSink> sinks(static_cast<std::size_t>(csv.numColumns()));
+  sinks[static_cast<std::size_t>(c.t)] = {t, 1};
+  for (std::size_t i = 0; i < 3; ++i) {
+    sinks[static_cast<std::size_t>(c.gyro[i])] = {vec3Data(gyro) + i, 3};
+    sinks[static_cast<std::size_t>(c.acc[i])] = {vec3Data(acc) + i, 3};
+  }
+  return sinks;
+}
+
 ImuStream readImu(const fs::path& path, int threads) {
   CsvFile csv = CsvFile::open(path);
-  HeaderSchema schema(csv);
-  const int t = schema.require("t");
-  const auto g = schema.requireBlock({"gyro_x", "gyro_y", "gyro_z"});
-  const auto a = schema.requireBlock({"acc_x", "acc_y", "acc_z"});
-  schema.check("t,gyro_x,gyro_y,gyro_z,acc_x,acc_y,acc_z");
+  const ImuColumns c = imuColumns(csv);
   ImuStream imu;
   const std::size_t n = csv.countLines(threads);
   imu.t.resize(n);
   imu.gyro.resize(n);
   imu.acc.resize(n);
-  std::vector<CsvFile::ColumnSink> sinks(static_cast<std::size_t>(csv.numColumns()));
-  sinks[static_cast<std::size_t>(t)] = {imu.t.data(), 1};
-  for (std::size_t i = 0; i < 3; ++i) {
-    sinks[static_cast<std::size_t>(g[i])] = {vec3Data(imu.gyro) + i, 3};
-    sinks[static_cast<std::size_t>(a[i])] = {vec3Data(imu.acc) + i, 3};
-  }
-  csv.parseRowsInto(t, sinks, threads);
+  csv.parseRowsInto(c.t, imuSinks(csv, c, imu.t.data(), imu.gyro.data(), imu.acc.data()), threads);
   return imu;
 }
 
-JointsFile openJoints(const fs::path& path, const RobotModel& robot, JointStream& js, int threads) {
-  CsvFile csv = CsvFile::open(path);
+JointColumns jointColumns(const CsvFile& csv, const RobotModel& robot) {
   HeaderSchema schema(csv);
-  const int t = schema.require("t");
+  JointColumns jc;
+  const int t = jc.t = schema.require("t");
   const int nj = robot.numJoints();
   // Per model joint: column of .q, .qd, .tau (-1 absent) and the first column naming it.
-  std::vector<std::array<int, 3>> cols(static_cast<std::size_t>(nj), {-1, -1, -1});
+  std::vector<std::array<int, 3>>& cols = jc.cols;
+  cols.assign(static_cast<std::size_t>(nj), {-1, -1, -1});
   std::vector<int> first(static_cast<std::size_t>(nj), -1);
   for (int c = 0; c < csv.numColumns(); ++c) {
     if (c == t) continue;
@@ -206,66 +215,85 @@ JointsFile openJoints(const fs::path& path, const RobotModel& robot, JointStream
       if (cols[ju][k] < 0)
         throw csv.headerError(ErrorKind::kMissingColumn, first[ju], "joint '" + jn + "' lacks column '" + jn + kSuffix[k] + "'");
   }
+  return jc;
+}
+
+std::vector<CsvFile::ColumnSink> jointSinks(const CsvFile& csv, const JointColumns& jc, double* t, double* q, double* qd,
+                                            double* tau) {
+  // Column-major nj x n matrices: joint j of sample k at data[j + k * nj].
+  const auto stride = jc.cols.size();
+  std::vector<CsvFile::ColumnSink> sinks(static_cast<std::size_t>(csv.numColumns()));
+  sinks[static_cast<std::size_t>(jc.t)] = {t, 1};
+  for (std::size_t j = 0; j < jc.cols.size(); ++j) {
+    const auto& cj = jc.cols[j];
+    sinks[static_cast<std::size_t>(cj[0])] = {q + j, stride};
+    sinks[static_cast<std::size_t>(cj[1])] = {qd + j, stride};
+    sinks[static_cast<std::size_t>(cj[2])] = {tau + j, stride};
+  }
+  return sinks;
+}
+
+JointStream readJoints(const fs::path& path, const RobotModel& robot, int threads) {
+  CsvFile csv = CsvFile::open(path);
+  const JointColumns jc = jointColumns(csv, robot);
+  const int nj = robot.numJoints();
+  JointStream js;
   const std::size_t n = csv.countLines(threads);
   js.t.resize(n);
   js.q.resize(nj, static_cast<Eigen::Index>(n));
   js.qd.resize(nj, static_cast<Eigen::Index>(n));
   js.tau.resize(nj, static_cast<Eigen::Index>(n));
-  // Column-major nj x n matrices: joint j of sample k at data[j + k * nj].
-  const auto stride = static_cast<std::size_t>(nj);
-  std::vector<CsvFile::ColumnSink> sinks(static_cast<std::size_t>(csv.numColumns()));
-  sinks[static_cast<std::size_t>(t)] = {js.t.data(), 1};
-  for (int j = 0; j < nj; ++j) {
-    const auto& cj = cols[static_cast<std::size_t>(j)];
-    sinks[static_cast<std::size_t>(cj[0])] = {js.q.data() + j, stride};
-    sinks[static_cast<std::size_t>(cj[1])] = {js.qd.data() + j, stride};
-    sinks[static_cast<std::size_t>(cj[2])] = {js.tau.data() + j, stride};
-  }
-  return {std::move(csv), t, std::move(sinks)};
+  csv.parseRowsInto(jc.t, jointSinks(csv, jc, js.t.data(), js.q.data(), js.qd.data(), js.tau.data()), threads);
+  return js;
 }
 
-JointStream readJoints(const fs::path& path, const RobotModel& robot, int threads) {
-  JointStream js;
-  JointsFile f = openJoints(path, robot, js, threads);
-  f.csv.parseRowsInto(f.t_col, f.sinks, threads);
-  return js;
+GroundTruthColumns groundTruthColumns(const CsvFile& csv) {
+  HeaderSchema schema(csv);
+  GroundTruthColumns c;
+  c.t = schema.require("t");
+  c.p = schema.requireBlock({"px", "py", "pz"});
+  c.q = {schema.require("qw"), schema.require("qx"), schema.require("qy"), schema.require("qz")};
+  c.v = schema.optionalBlock({"vx", "vy", "vz"});
+  schema.check("t,px,py,pz,qw,qx,qy,qz and optionally vx,vy,vz");
+  return c;
+}
+
+std::vector<CsvFile::ColumnSink> groundTruthSinks(const CsvFile& csv, const GroundTruthColumns& c, double* t, Vec3* p,
+                                                  Quat* q, Vec3* v) {
+  std::vector<CsvFile::ColumnSink> sinks(static_cast<std::size_t>(csv.numColumns()));
+  sinks[static_cast<std::size_t>(c.t)] = {t, 1};
+  // Eigen stores a quaternion's coefficients as x, y, z, w.
+  double* const qd = quatData(q);
+  sinks[static_cast<std::size_t>(c.q[0])] = {qd + 3, 4};
+  for (std::size_t i = 0; i < 3; ++i) {
+    sinks[static_cast<std::size_t>(c.p[i])] = {vec3Data(p) + i, 3};
+    sinks[static_cast<std::size_t>(c.q[i + 1])] = {qd + i, 4};
+    if (c.hasVelocity()) sinks[static_cast<std::size_t>(c.v[i])] = {vec3Data(v) + i, 3};
+  }
+  return sinks;
 }
 
 GroundTruthStream readGroundTruth(const fs::path& path, int threads) {
   CsvFile csv = CsvFile::open(path);
-  HeaderSchema schema(csv);
-  const int t = schema.require("t");
-  const auto p = schema.requireBlock({"px", "py", "pz"});
-  const std::array<int, 4> q{schema.require("qw"), schema.require("qx"), schema.require("qy"), schema.require("qz")};
-  const auto v = schema.optionalBlock({"vx", "vy", "vz"});
-  schema.check("t,px,py,pz,qw,qx,qy,qz and optionally vx,vy,vz");
+  const GroundTruthColumns c = groundTruthColumns(csv);
   GroundTruthStream gt;
   const std::size_t n = csv.countLines(threads);
   gt.t.resize(n);
   gt.p_w_b.resize(n);
   gt.q_w_b.resize(n);
-  if (v[0] >= 0) gt.v_w_b.resize(n);
-  std::vector<CsvFile::ColumnSink> sinks(static_cast<std::size_t>(csv.numColumns()));
-  sinks[static_cast<std::size_t>(t)] = {gt.t.data(), 1};
-  // Eigen stores a quaternion's coefficients as x, y, z, w.
-  double* const qd = quatData(gt.q_w_b);
-  sinks[static_cast<std::size_t>(q[0])] = {qd + 3, 4};
-  for (std::size_t i = 0; i < 3; ++i) {
-    sinks[static_cast<std::size_t>(p[i])] = {vec3Data(gt.p_w_b) + i, 3};
-    sinks[static_cast<std::size_t>(q[i + 1])] = {qd + i, 4};
-    if (v[0] >= 0) sinks[static_cast<std::size_t>(v[i])] = {vec3Data(gt.v_w_b) + i, 3};
-  }
-  csv.parseRowsInto(t, sinks, threads);
-  for (std::size_t r = 0; r < n; ++r) checkQuaternion(csv, r, q[0], gt.q_w_b[r]);
+  if (c.hasVelocity()) gt.v_w_b.resize(n);
+  csv.parseRowsInto(c.t, groundTruthSinks(csv, c, gt.t.data(), gt.p_w_b.data(), gt.q_w_b.data(), gt.v_w_b.data()), threads);
+  for (std::size_t r = 0; r < n; ++r) checkQuaternion(csv, r, c.q[0], gt.q_w_b[r]);
   return gt;
 }
 
-ContactStream readContacts(const fs::path& path, const RobotModel& robot, int threads) {
-  CsvFile csv = CsvFile::open(path);
+ContactColumns contactColumns(const CsvFile& csv, const RobotModel& robot) {
   HeaderSchema schema(csv);
-  const int t = schema.require("t");
+  ContactColumns cc;
+  const int t = cc.t = schema.require("t");
   const int nl = robot.numLegs();
-  std::vector<std::array<int, 4>> cols(static_cast<std::size_t>(nl), {-1, -1, -1, -1});
+  std::vector<std::array<int, 4>>& cols = cc.cols;
+  cols.assign(static_cast<std::size_t>(nl), {-1, -1, -1, -1});
   std::vector<int> first(static_cast<std::size_t>(nl), -1);
   for (int c = 0; c < csv.numColumns(); ++c) {
     if (c == t) continue;
@@ -295,6 +323,26 @@ ContactStream readContacts(const fs::path& path, const RobotModel& robot, int th
       if (cols[lu][k] < 0)
         throw csv.headerError(ErrorKind::kMissingColumn, first[lu], "leg '" + ln + "' lacks column '" + ln + kSuffix[k] + "'");
   }
+  return cc;
+}
+
+std::vector<CsvFile::ColumnSink> contactSinks(const CsvFile& csv, const ContactColumns& cc, double* t, double* flags,
+                                              double* force_w) {
+  const std::size_t nl = cc.cols.size();
+  std::vector<CsvFile::ColumnSink> sinks(static_cast<std::size_t>(csv.numColumns()));
+  sinks[static_cast<std::size_t>(cc.t)] = {t, 1};
+  for (std::size_t l = 0; l < nl; ++l) {
+    const auto& cl = cc.cols[l];
+    sinks[static_cast<std::size_t>(cl[0])] = {flags + l, nl};
+    for (std::size_t i = 0; i < 3; ++i) sinks[static_cast<std::size_t>(cl[i + 1])] = {force_w + 3 * l + i, 3 * nl};
+  }
+  return sinks;
+}
+
+ContactStream readContacts(const fs::path& path, const RobotModel& robot, int threads) {
+  CsvFile csv = CsvFile::open(path);
+  const ContactColumns cc = contactColumns(csv, robot);
+  const int nl = robot.numLegs();
   ContactStream cs;
   const std::size_t n = csv.countLines(threads);
   const auto nn = static_cast<Eigen::Index>(n);
@@ -305,17 +353,10 @@ ContactStream readContacts(const fs::path& path, const RobotModel& robot, int th
   // Flags are parsed as numbers and then checked to be 0 or 1.
   std::vector<double> flags(n * static_cast<std::size_t>(nl));
   const auto nlu = static_cast<std::size_t>(nl);
-  std::vector<CsvFile::ColumnSink> sinks(static_cast<std::size_t>(csv.numColumns()));
-  sinks[static_cast<std::size_t>(t)] = {cs.t.data(), 1};
-  for (int l = 0; l < nl; ++l) {
-    const auto& cl = cols[static_cast<std::size_t>(l)];
-    sinks[static_cast<std::size_t>(cl[0])] = {flags.data() + l, nlu};
-    for (int i = 0; i < 3; ++i) sinks[static_cast<std::size_t>(cl[static_cast<std::size_t>(i + 1)])] = {cs.force_w.data() + 3 * l + i, 3 * nlu};
-  }
-  csv.parseRowsInto(t, sinks, threads);
+  csv.parseRowsInto(cc.t, contactSinks(csv, cc, cs.t.data(), flags.data(), cs.force_w.data()), threads);
   for (Eigen::Index k = 0; k < nn; ++k) {
     const auto r = static_cast<std::size_t>(k);
-    for (int l = 0; l < nl; ++l) cs.contact(l, k) = flagValue(csv, r, cols[static_cast<std::size_t>(l)][0], flags[r * nlu + static_cast<std::size_t>(l)]);
+    for (int l = 0; l < nl; ++l) cs.contact(l, k) = flagValue(csv, r, cc.cols[static_cast<std::size_t>(l)][0], flags[r * nlu + static_cast<std::size_t>(l)]);
   }
   return cs;
 }
@@ -329,8 +370,9 @@ int parseThreads(int threads) {
   return static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 4u));
 }
 
-/// meta.yaml, the robot and the existence of the required files: what comes before the CSVs.
-void readHead(Dataset& ds, const fs::path& dir) {
+}  // namespace
+
+void detail::readHead(Dataset& ds, const fs::path& dir) {
   if (!fs::is_directory(dir)) throw InputError(ErrorKind::kIo, dir.string(), 0, 0, "not a dataset folder (expected a folder with meta.yaml, imu.csv, joints.csv)");
   ds.dir = dir;
   ds.meta = detail::readMeta(dir / "meta.yaml");
@@ -340,97 +382,15 @@ void readHead(Dataset& ds, const fs::path& dir) {
     if (!fs::exists(dir / f)) throw InputError(ErrorKind::kIo, (dir / f).string(), 0, 0, "required file missing");
 }
 
-}  // namespace
-
 Dataset readDataset(const fs::path& dir, int threads) {
   const int nt = parseThreads(threads);
   Dataset ds;
-  readHead(ds, dir);
+  detail::readHead(ds, dir);
   ds.imu = detail::readImu(dir / "imu.csv", nt);
   ds.joints = detail::readJoints(dir / "joints.csv", *ds.robot, nt);
   if (fs::exists(dir / "groundtruth.csv")) ds.groundtruth = detail::readGroundTruth(dir / "groundtruth.csv", nt);
   if (fs::exists(dir / "contacts.csv")) ds.contacts = detail::readContacts(dir / "contacts.csv", *ds.robot, nt);
   return ds;
-}
-
-namespace {
-
-/// CPU time (user + system) of the process (RUSAGE_SELF) or of the calling thread [s].
-double cpuSeconds(int who) {
-  rusage u{};
-  ::getrusage(who, &u);
-  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-
-/// Runs f and appends its wall and CPU time (of the process or of this thread) to `out`.
-template <typename F>
-void timed(std::vector<DatasetLoader::FileTiming>& out, const char* file, int who, F&& f) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const double c0 = cpuSeconds(who);
-  f();
-  out.push_back({file, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), cpuSeconds(who) - c0});
-}
-
-}  // namespace
-
-DatasetLoader::DatasetLoader(const fs::path& dir, int threads) {
-  const int nt = parseThreads(threads);
-  readHead(ds_, dir);
-  // Nothing else runs in the process meanwhile, so its CPU time is the parse's (all threads).
-  timed(timings_, "imu.csv", RUSAGE_SELF, [&] { ds_.imu = detail::readImu(dir / "imu.csv", nt); });
-  // joints.csv: the header now (its errors come before any estimator runs), the rows in the
-  // background, in order, each block published as it is final. SensorPlayback needs the last time
-  // stamp up front: from the last line, parsed alone.
-  detail::JointsFile joints = detail::openJoints(dir / "joints.csv", *ds_.robot, ds_.joints, nt);
-  const std::optional<double> t_last = joints.csv.lastLineValue(joints.t_col);
-  std::shared_ptr<StreamProgress> progress;
-  if (t_last) {
-    progress = std::make_shared<StreamProgress>(*t_last);
-    ds_.joints_progress = progress;
-  } else {
-    // A broken last line: read it all now, which throws the file's first error.
-    timed(timings_, "joints.csv", RUSAGE_SELF, [&] { joints.csv.parseRowsInto(joints.t_col, joints.sinks, nt); });
-  }
-  const bool with_gt = fs::exists(dir / "groundtruth.csv");
-  const bool with_contacts = fs::exists(dir / "contacts.csv");
-  if (!progress && !with_gt && !with_contacts) return;
-  // One thread: the caller's estimator has the other core.
-  eval_ = std::async(std::launch::async, [dir, robot = ds_.robot, joints = std::move(joints), progress, with_gt, with_contacts]() mutable {
-    EvalStreams e;
-    if (progress) {
-      try {
-        timed(e.timings, "joints.csv", RUSAGE_THREAD, [&] {
-          joints.csv.parseRowsInOrder(joints.t_col, joints.sinks, [&](std::size_t rows) { progress->publish(rows); });
-        });
-      } catch (...) {
-        progress->close();  // a waiting SensorPlayback ends
-        throw;
-      }
-      progress->close();
-    }
-    if (with_gt)
-      timed(e.timings, "groundtruth.csv", RUSAGE_THREAD,
-            [&] { e.groundtruth = detail::readGroundTruth(dir / "groundtruth.csv", 1); });
-    if (with_contacts)
-      timed(e.timings, "contacts.csv", RUSAGE_THREAD, [&] { e.contacts = detail::readContacts(dir / "contacts.csv", *robot, 1); });
-    return e;
-  });
-}
-
-DatasetLoader::~DatasetLoader() {
-  if (eval_.valid()) eval_.wait();
-}
-
-const Dataset& DatasetLoader::finish() {
-  if (eval_.valid()) {
-    EvalStreams e = eval_.get();  // rethrows the first error of joints.csv, groundtruth.csv, contacts.csv
-    ds_.joints_progress.reset();
-    ds_.groundtruth = std::move(e.groundtruth);
-    ds_.contacts = std::move(e.contacts);
-    timings_.insert(timings_.end(), e.timings.begin(), e.timings.end());
-  }
-  return ds_;
 }
 
 std::vector<InputError> validateDataset(const fs::path& dir) {

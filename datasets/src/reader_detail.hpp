@@ -3,6 +3,7 @@
 // blocks of the file's lines concurrently (the result and the first error do not depend on it).
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <vector>
 
@@ -12,17 +13,54 @@
 namespace proprio::data::detail {
 
 DatasetMeta readMeta(const std::filesystem::path& meta_path);
+/// meta.yaml, the robot and the existence of the required files (imu.csv, joints.csv): what
+/// comes before the CSV files, into ds (dir, meta, robot).
+void readHead(Dataset& ds, const std::filesystem::path& dir);
+
+// Each file's header checked (throwing its errors) and where its columns are, and the sinks that
+// store a row's values: shared by the whole-file readers below and the streaming readers
+// (stream.cpp), so that both check and report the same things.
+struct ImuColumns {
+  int t = -1;
+  std::array<int, 3> gyro{}, acc{};
+};
+ImuColumns imuColumns(const CsvFile& csv);
+/// Row r at t[r], gyro[r], acc[r].
+std::vector<CsvFile::ColumnSink> imuSinks(const CsvFile& csv, const ImuColumns& c, double* t, Vec3* gyro, Vec3* acc);
+
+struct JointColumns {
+  int t = -1;
+  std::vector<std::array<int, 3>> cols;  ///< per model joint: the columns of .q, .qd, .tau
+};
+JointColumns jointColumns(const CsvFile& csv, const RobotModel& robot);
+/// Row r at t[r] and column r of the column-major joints x rows arrays q, qd, tau.
+std::vector<CsvFile::ColumnSink> jointSinks(const CsvFile& csv, const JointColumns& c, double* t, double* q, double* qd,
+                                            double* tau);
+
+struct GroundTruthColumns {
+  int t = -1;
+  std::array<int, 3> p{};
+  std::array<int, 4> q{};  ///< qw, qx, qy, qz
+  std::array<int, 3> v{-1, -1, -1};  ///< all -1 without velocity columns
+  bool hasVelocity() const { return v[0] >= 0; }
+};
+GroundTruthColumns groundTruthColumns(const CsvFile& csv);
+/// Row r at t[r], p[r], q[r] (then to be checked with checkQuaternion), v[r] (with velocity).
+std::vector<CsvFile::ColumnSink> groundTruthSinks(const CsvFile& csv, const GroundTruthColumns& c, double* t, Vec3* p,
+                                                  Quat* q, Vec3* v);
+
+struct ContactColumns {
+  int t = -1;
+  std::vector<std::array<int, 4>> cols;  ///< per model leg: .contact, .fx, .fy, .fz
+};
+ContactColumns contactColumns(const CsvFile& csv, const RobotModel& robot);
+/// Row r at t[r], the legs' flags (as numbers, then to be checked with flagValue) at
+/// flags[r * legs + l] and force_w[(3 legs) r + 3 l + i].
+std::vector<CsvFile::ColumnSink> contactSinks(const CsvFile& csv, const ContactColumns& c, double* t, double* flags,
+                                              double* force_w);
+
 ImuStream readImu(const std::filesystem::path& path, int threads = 1);
 JointStream readJoints(const std::filesystem::path& path, const RobotModel& robot, int threads = 1);
-/// joints.csv opened, its header checked against the robot, its lines counted (on `threads`),
-/// `js` allocated for its rows, and where each column goes: readJoints without the parse of the
-/// rows.
-struct JointsFile {
-  CsvFile csv;
-  int t_col = 0;
-  std::vector<CsvFile::ColumnSink> sinks;
-};
-JointsFile openJoints(const std::filesystem::path& path, const RobotModel& robot, JointStream& js, int threads = 1);
 GroundTruthStream readGroundTruth(const std::filesystem::path& path, int threads = 1);
 ContactStream readContacts(const std::filesystem::path& path, const RobotModel& robot, int threads = 1);
 

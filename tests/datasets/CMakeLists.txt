@@ -1,5 +1,5 @@
-# proprio::datasets: CSV parser, dataset reader/writer, malformed corpus, summary, playback,
-# outputs and their threaded writer.
+# proprio::datasets: CSV parser, dataset reader/writer and streaming readers, malformed corpus,
+# summary, playback, outputs and their threaded writer.
 proprio_test(NAME test_datasets
   SOURCES
     test_csv.cpp

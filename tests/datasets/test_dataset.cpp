@@ -389,11 +389,6 @@ TEST(Dataset, ThreadCountChangesNothing) {
     SCOPED_TRACE(threads);
     expectSameDataset(one, readDataset(dir, threads));
   }
-  // The two-step loader gives the same dataset.
-  DatasetLoader loader(dir, 2);
-  EXPECT_FALSE(loader.dataset().groundtruth.has_value());  // not before finish()
-  expectSameDataset(one, loader.finish());
-  EXPECT_EQ(loader.timings().size(), 4u);
 }
 
 TEST(Dataset, ThreadedReadReportsTheSameFirstError) {
@@ -438,39 +433,14 @@ TEST(Dataset, ThreadedReadReportsTheSameFirstError) {
   }
 }
 
-TEST(Dataset, LoaderReportsErrorsInReadDatasetOrder) {
-  const fs::path dir = tempDir("loader_errors");
-  writeDataset(smallDataset(), dir);
-  setField(dir / "groundtruth.csv", 3, 1, "x");
-  {
-    DatasetLoader loader(dir);  // the sensor streams are fine
-    EXPECT_EQ(loader.dataset().imu.size(), smallDataset().imu.size());
-    try {
-      loader.finish();
-      ADD_FAILURE() << "no InputError";
-    } catch (const InputError& e) {
-      expectSameError(readError(dir, 1), e);
-    }
-  }
-  setField(dir / "imu.csv", 2, 0, "-");  // now an earlier file is broken too: the constructor says so
-  try {
-    DatasetLoader loader(dir);
-    ADD_FAILURE() << "no InputError";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), (dir / "imu.csv").string());
-    expectSameError(readError(dir, 1), e);
-  }
-}
-
 namespace {
 
 /// Every frame of a playback, flattened (t, gyro, acc, q, qd, tau per frame).
-std::vector<double> playbackFrames(const Dataset& ds) {
-  SensorPlayback pb(ds);
+template <class Source>
+std::vector<double> framesOf(Source& source) {
   std::vector<double> out;
-  out.push_back(static_cast<double>(pb.size()));
   legged::LeggedSample f;
-  while (pb.next(f)) {
+  while (source.next(f)) {
     out.push_back(f.t);
     for (int i = 0; i < 3; ++i) out.insert(out.end(), {f.gyro[i], f.acc[i]});
     for (Eigen::Index j = 0; j < f.q.size(); ++j) out.insert(out.end(), {f.q[j], f.qd[j], f.tau[j]});
@@ -478,58 +448,217 @@ std::vector<double> playbackFrames(const Dataset& ds) {
   return out;
 }
 
-}  // namespace
-
-TEST(Playback, OnALoaderDatasetWaitsForTheJointRows) {
-  // joints.csv is read in the background while the playback runs: the same frames as on the
-  // complete dataset.
-  const fs::path dir = largeDatasetDir();
-  const std::vector<double> want = playbackFrames(readDataset(dir, 1));
-  ASSERT_GT(want.size(), 1000u);
-  DatasetLoader loader(dir);
-  EXPECT_TRUE(loader.dataset().joints_progress != nullptr);
-  const std::vector<double> got = playbackFrames(loader.dataset());
-  ASSERT_EQ(got.size(), want.size());
-  EXPECT_EQ(std::memcmp(got.data(), want.data(), got.size() * sizeof(double)), 0);
-  loader.finish();
-  EXPECT_TRUE(loader.dataset().joints_progress == nullptr);
+std::vector<double> playbackFrames(const Dataset& ds) {
+  SensorPlayback pb(ds);
+  return framesOf(pb);
 }
 
-TEST(Playback, OnALoaderDatasetEndsWhenTheJointsReadFails) {
-  // A bad row in the middle of joints.csv: the playback ends early, finish() reports the error
-  // readDataset reports.
-  const fs::path dir = tempDir("loader_joints_fail");
+std::vector<double> streamedFrames(const fs::path& dir, const StreamOptions& o) {
+  SensorStream s(readDatasetHead(dir), o);
+  std::vector<double> out = framesOf(s);
+  s.finish();
+  return out;
+}
+
+bool sameBits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+/// A copy of the large dataset with one field changed.
+fs::path brokenCopy(const std::string& name, const char* file, std::size_t line, std::size_t field, const std::string& text) {
+  const fs::path dir = tempDir(name);
   fs::create_directories(dir);
   for (const auto& f : fs::directory_iterator(largeDatasetDir())) fs::copy_file(f.path(), dir / f.path().filename());
-  setField(dir / "joints.csv", 9000, 5, "x");
+  setField(dir / file, line, field, text);
+  return dir;
+}
+
+/// streamWholeDataset's error for `dir`, or nullopt.
+std::optional<InputError> streamError(const fs::path& dir, const StreamOptions& o = {}) {
+  try {
+    streamWholeDataset(dir, o);
+  } catch (const InputError& e) {
+    return e;
+  }
+  return std::nullopt;
+}
+
+std::size_t headerIndex(const fs::path& p, const std::string& column) {
+  const auto f = splitFields(splitLines(slurp(p)).at(0));
+  return static_cast<std::size_t>(std::find(f.begin(), f.end(), column) - f.begin());
+}
+
+}  // namespace
+
+TEST(Stream, GivesThePlaybackFramesBitForBit) {
+  // imu.csv and joints.csv read a chunk at a time (on background threads or not): the frames of
+  // SensorPlayback on the dataset in memory, bit for bit, whatever the chunks; also when the
+  // streams start and end at different times (the small dataset's joints span inside the IMU's).
+  const fs::path small = tempDir("stream_small");
+  writeDataset(smallDataset(60, 20), small);
+  for (const fs::path& dir : {largeDatasetDir(), small}) {
+    SCOPED_TRACE(dir.filename().string());
+    const Dataset ds = readDataset(dir, 1);
+    const std::vector<double> want = playbackFrames(ds);
+    ASSERT_EQ(want.size(), SensorPlayback(ds).size() * (1 + 6 + 3 * static_cast<std::size_t>(ds.robot->numJoints())));
+    ASSERT_GT(want.size(), 1000u);
+    for (const StreamOptions& o :
+         {StreamOptions{}, StreamOptions{1, 1, true}, StreamOptions{7, 2, false}, StreamOptions{4096, 4, false}}) {
+      SCOPED_TRACE(std::to_string(o.chunk_rows) + (o.background ? " rows, background" : " rows"));
+      EXPECT_TRUE(sameBits(streamedFrames(dir, o), want));
+    }
+  }
+  // The IMU summary of a stream after finish().
+  const Dataset ds = readDataset(largeDatasetDir(), 1);
+  SensorStream s(readDatasetHead(largeDatasetDir()));
+  legged::LeggedSample f;
+  while (s.next(f)) {
+  }
+  s.finish();
+  EXPECT_EQ(s.imuRows(), ds.imu.size());
+  EXPECT_EQ(s.imuFirstTime(), ds.imu.t.front());
+  EXPECT_EQ(s.imuLastTime(), ds.imu.t.back());
+  EXPECT_EQ(s.progress(), 1.0);
+  ASSERT_EQ(s.timings().size(), 2u);
+  EXPECT_GT(s.timings()[1].cpu_s, 0.0);
+}
+
+TEST(Stream, NextDoesNotAllocate) {
+  // Parsing included (no background threads): the rows are parsed into the chunks made at the
+  // start, so that memory does not grow with the file.
+  SensorStream s(readDatasetHead(largeDatasetDir()), StreamOptions{512, 2, false});
+  legged::LeggedSample f(12);
+  ASSERT_TRUE(s.next(f));
+  double sum = 0.0;
+  std::size_t n = 0;
+  startCountingAllocations();
+  while (s.next(f)) {
+    sum += f.q.sum() + f.gyro.x();
+    ++n;
+  }
+  const long allocations = stopCountingAllocations();
+  EXPECT_EQ(allocations, 0);
+  EXPECT_GT(n, 10000u);
+  EXPECT_TRUE(std::isfinite(sum));
+  s.finish();
+}
+
+TEST(Stream, ReportsErrorsInReadDatasetOrder) {
+  // A defect in a later file does not hide one in an earlier file, wherever they are: the
+  // streams report what readDataset reports.
+  const fs::path dir = brokenCopy("stream_order", "groundtruth.csv", 3, 1, "x");
+  EXPECT_NO_THROW((void)readDatasetHead(dir));
+  expectSameError(readError(dir, 1), streamError(dir));
+  setField(dir / "joints.csv", 11000, 3, "nan");  // joints.csv before groundtruth.csv
+  expectSameError(readError(dir, 1), streamError(dir, StreamOptions{64, 1, true}));
+  // A late row of imu.csv, and joints.csv's header: imu.csv comes first, although the joints
+  // header is read at once and the imu rows only later.
+  setField(dir / "imu.csv", 19000, 2, "1e999");
+  {
+    auto lines = splitLines(slurp(dir / "joints.csv"));
+    lines[0] += ",extra";
+    spit(dir / "joints.csv", joinLines(lines));
+  }
   const auto want = readError(dir, 1);
   ASSERT_TRUE(want.has_value());
-  EXPECT_EQ(want->line(), 9000);
-  DatasetLoader loader(dir);
-  const std::vector<double> got = playbackFrames(loader.dataset());
-  const std::vector<double> full = playbackFrames(readDataset(largeDatasetDir(), 1));
-  EXPECT_LT(got.size(), full.size());
+  EXPECT_EQ(want->file(), (dir / "imu.csv").string());
   try {
-    loader.finish();
+    SensorStream s(readDatasetHead(dir));
     ADD_FAILURE() << "no InputError";
   } catch (const InputError& e) {
     expectSameError(want, e);
   }
 }
 
-TEST(StreamProgressTest, WaitForSeesPublishedRowsAndClose) {
-  StreamProgress p(12.5);
-  EXPECT_EQ(p.lastTime(), 12.5);
-  std::thread producer([&] {
-    for (std::size_t r = 100; r <= 1000; r += 100) p.publish(r);
-    p.close();
-  });
-  EXPECT_GE(p.waitFor(250), 250u);
-  EXPECT_EQ(p.waitFor(5000), 1000u);  // closed: all there is
-  producer.join();
-  StreamProgress failed(0.0);
-  failed.publish(7);
-  failed.close();
-  EXPECT_EQ(failed.waitFor(8), 7u);
-  EXPECT_EQ(failed.waitFor(3), 7u);
+TEST(Stream, EndsEarlyWhenAFileFailsAndFinishReportsIt) {
+  // A bad row in the middle of joints.csv: the frames end early; finish() reports the error
+  // readDataset reports. The same for imu.csv.
+  const std::vector<double> full = playbackFrames(readDataset(largeDatasetDir(), 1));
+  for (const char* file : {"joints.csv", "imu.csv"}) {
+    SCOPED_TRACE(file);
+    const fs::path dir = brokenCopy(std::string("stream_fail_") + file, file, 9000, 5, "x");
+    const auto want = readError(dir, 1);
+    ASSERT_TRUE(want.has_value());
+    EXPECT_EQ(want->line(), 9000);
+    SensorStream s(readDatasetHead(dir));
+    const std::vector<double> got = framesOf(s);
+    EXPECT_LT(got.size(), full.size());
+    try {
+      s.finish();
+      ADD_FAILURE() << "no InputError";
+    } catch (const InputError& e) {
+      expectSameError(want, e);
+    }
+  }
+}
+
+TEST(Stream, EvaluationReadersGiveTheFileRows) {
+  const fs::path dir = largeDatasetDir();
+  const Dataset ds = readDataset(dir, 1);
+  const DatasetHead head = readDatasetHead(dir);
+  ASSERT_TRUE(head.has_groundtruth && head.has_contacts);
+  GroundTruthReader gt(head, 5);
+  EXPECT_EQ(gt.hasVelocity(), ds.groundtruth->hasVelocity());
+  GroundTruthSample g;
+  std::size_t k = 0;
+  for (; gt.next(g); ++k) {
+    ASSERT_LT(k, ds.groundtruth->size());
+    EXPECT_TRUE(bitEqual(g.t, ds.groundtruth->t[k]));
+    EXPECT_TRUE(g.p_w_b == ds.groundtruth->p_w_b[k]);
+    EXPECT_EQ(std::memcmp(g.q_w_b.coeffs().data(), ds.groundtruth->q_w_b[k].coeffs().data(), 4 * sizeof(double)), 0);
+    if (gt.hasVelocity()) {
+      EXPECT_TRUE(g.v_w_b == ds.groundtruth->v_w_b[k]);
+    }
+  }
+  EXPECT_EQ(k, ds.groundtruth->size());
+  gt.finish();
+  EXPECT_EQ(gt.rows(), k);
+  ContactTruthReader c(head, 3);
+  EXPECT_EQ(c.feet(), ds.contacts->feet);
+  ContactTruthSample cs;
+  k = 0;
+  for (; c.next(cs); ++k) {
+    ASSERT_LT(k, ds.contacts->size());
+    EXPECT_TRUE(bitEqual(cs.t, ds.contacts->t[k]));
+    for (Eigen::Index l = 0; l < ds.contacts->contact.rows(); ++l)
+      EXPECT_EQ(cs.contact[l], ds.contacts->contact(l, static_cast<Eigen::Index>(k)));
+  }
+  EXPECT_EQ(k, ds.contacts->size());
+  c.finish();
+}
+
+TEST(Stream, EvaluationReadersReportAMalformedRowBeforeAnEarlierBadValue) {
+  // readDataset parses a whole file before it checks its quaternions and flags: a malformed row
+  // late in the file is reported, not the non-unit quaternion (or non-binary flag) before it,
+  // although the reader stops handing out rows at the bad value.
+  const fs::path gt_dir = brokenCopy("stream_eval_gt", "groundtruth.csv", 3, 4, "0.3");
+  setField(gt_dir / "groundtruth.csv", 9, 1, "zz");  // the last row: another chunk of 4 rows
+  const fs::path c_dir = brokenCopy("stream_eval_contacts", "contacts.csv", 3, headerIndex(largeDatasetDir() / "contacts.csv", "LF.contact"), "2");
+  setField(c_dir / "contacts.csv", 11, 2, "x");
+  for (const fs::path& dir : {gt_dir, c_dir}) {
+    SCOPED_TRACE(dir.filename().string());
+    const auto want = readError(dir, 1);
+    ASSERT_TRUE(want.has_value());
+    EXPECT_EQ(want->kind(), ErrorKind::kBadNumber) << want->what();
+    const DatasetHead head = readDatasetHead(dir);
+    std::size_t rows = 0;
+    try {
+      if (dir == gt_dir) {
+        GroundTruthReader r(head, 4);
+        GroundTruthSample s;
+        while (r.next(s)) ++rows;
+        r.finish();
+      } else {
+        ContactTruthReader r(head, 4);
+        ContactTruthSample s;
+        while (r.next(s)) ++rows;
+        r.finish();
+      }
+      ADD_FAILURE() << "no InputError";
+    } catch (const InputError& e) {
+      expectSameError(want, e);
+    }
+    EXPECT_EQ(rows, 1u) << "the rows before the bad value";
+    expectSameError(want, streamError(dir));
+  }
 }

@@ -1,6 +1,7 @@
 // A corpus of malformed datasets, each made from a valid one written by writeDataset with one
 // thing broken. Every case asserts the error kind and the exact file, line and column, both from
-// readDataset and from validateDataset (what `proprio validate` prints).
+// readDataset, from the streaming readers of `proprio run` and from validateDataset (what
+// `proprio validate` prints).
 #include <gtest/gtest.h>
 
 #include <functional>
@@ -291,13 +292,16 @@ TEST(Malformed, EveryCaseNamesKindFileLineAndColumn) {
       expectAsWanted(e);
       EXPECT_FALSE(e.message().empty());
     }
-    // The two-step loader of `proprio run` reports the same error (at construction or finish()).
-    try {
-      DatasetLoader loader(dir);
-      loader.finish();
-      ADD_FAILURE() << "no InputError from DatasetLoader";
-    } catch (const InputError& e) {
-      expectAsWanted(e);
+    // The streaming readers of `proprio run` report the same error, whatever their chunks and
+    // threads.
+    for (const StreamOptions& o : {StreamOptions{}, StreamOptions{3, 1, true}, StreamOptions{1, 2, false}}) {
+      SCOPED_TRACE("chunks of " + std::to_string(o.chunk_rows) + (o.background ? " rows, background" : " rows"));
+      try {
+        streamWholeDataset(dir, o);
+        ADD_FAILURE() << "no InputError from the streaming readers";
+      } catch (const InputError& e) {
+        expectAsWanted(e);
+      }
     }
     const auto errors = validateDataset(dir);
     ASSERT_EQ(errors.size(), 1u);

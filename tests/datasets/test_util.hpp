@@ -6,6 +6,7 @@
 
 #include <cstring>
 #include <filesystem>
+#include <optional>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -15,6 +16,7 @@
 #include "proprio/core/robot_loader.hpp"
 #include "proprio/datasets/dataset.hpp"
 #include "proprio/datasets/io.hpp"
+#include "proprio/datasets/stream.hpp"
 
 namespace proprio::test {
 
@@ -155,6 +157,33 @@ inline data::Dataset smallDataset(std::size_t n_imu = 40, std::size_t n_joints =
   }
   ds.contacts = cs;
   return ds;
+}
+
+/// Reads a dataset folder the way `proprio run` does (stream.hpp): the head, every sensor frame,
+/// every ground-truth and contact row, then each reader's finish() in file order. Throws the
+/// first error; returns the number of frames.
+inline std::size_t streamWholeDataset(const fs::path& dir, const data::StreamOptions& options = {}) {
+  const data::DatasetHead head = data::readDatasetHead(dir);
+  data::SensorStream sensors(head, options);
+  legged::LeggedSample s;
+  std::size_t frames = 0;
+  while (sensors.next(s)) ++frames;
+  std::optional<data::GroundTruthReader> gt;
+  std::optional<data::ContactTruthReader> contacts;
+  if (head.has_groundtruth) gt.emplace(head, options.chunk_rows);
+  if (head.has_contacts) contacts.emplace(head, options.chunk_rows);
+  data::GroundTruthSample g;
+  if (gt)
+    while (gt->next(g)) {
+    }
+  data::ContactTruthSample c;
+  if (contacts)
+    while (contacts->next(c)) {
+    }
+  sensors.finish();
+  if (gt) gt->finish();
+  if (contacts) contacts->finish();
+  return frames;
 }
 
 }  // namespace proprio::test

@@ -1,6 +1,7 @@
 // Dataset format v1 (datasets/FORMAT.md): a folder with meta.yaml, imu.csv, joints.csv and the
 // optional groundtruth.csv and contacts.csv. This header holds the in-memory form; io.hpp
-// (readDataset, writeDataset) moves it to and from disk.
+// (readDataset, writeDataset) moves it to and from disk, stream.hpp reads it front to back in
+// bounded memory.
 //
 // Every stream keeps its own time stamps t [s] (strictly increasing); streams may have different
 // rates and start times. Joint vectors are in the robot model's joint order
@@ -8,7 +9,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -90,41 +90,6 @@ struct ContactStream {
   std::size_t size() const { return t.size(); }
 };
 
-/// Rows of a stream that another thread is still reading (DatasetLoader): rows become final in
-/// order; a consumer waits for the ones it needs. Thread-safe.
-class StreamProgress {
- public:
-  /// `last_time`: the stream's last time stamp, known before its rows are.
-  explicit StreamProgress(double last_time) : last_time_(last_time) {}
-  double lastTime() const { return last_time_; }
-  /// Blocks until at least `rows` rows are final, the stream is complete or its read failed;
-  /// returns the number of final rows (fewer than `rows` only when the read failed or the stream
-  /// is shorter).
-  std::size_t waitFor(std::size_t rows) const {
-    std::uint64_t r = ready_.load(std::memory_order_acquire);
-    while ((r & ~kDone) < rows && (r & kDone) == 0) {
-      ready_.wait(r, std::memory_order_acquire);
-      r = ready_.load(std::memory_order_acquire);
-    }
-    return static_cast<std::size_t>(r & ~kDone);
-  }
-  /// Rows [0, rows) are final (the writes to them happen before any waitFor that sees it).
-  void publish(std::size_t rows) {
-    ready_.store(rows, std::memory_order_release);
-    ready_.notify_all();
-  }
-  /// No more rows will come (complete, or the read failed after the published ones).
-  void close() {
-    ready_.fetch_or(kDone, std::memory_order_acq_rel);
-    ready_.notify_all();
-  }
-
- private:
-  static constexpr std::uint64_t kDone = std::uint64_t{1} << 63;
-  double last_time_;
-  mutable std::atomic<std::uint64_t> ready_{0};
-};
-
 struct Dataset {
   std::filesystem::path dir;  ///< where it was read from (empty for one built in memory)
   DatasetMeta meta;
@@ -133,10 +98,6 @@ struct Dataset {
   JointStream joints;
   std::optional<GroundTruthStream> groundtruth;
   std::optional<ContactStream> contacts;
-  /// Null, except in a DatasetLoader's dataset before finish(): joints.csv is then still being
-  /// read into `joints` (already of its final size), and only SensorPlayback may read it, which
-  /// waits for the rows it needs.
-  std::shared_ptr<const StreamProgress> joints_progress;
 };
 
 /// The robot a meta names, loaded from the shipped robots or from a robot.yaml next to the

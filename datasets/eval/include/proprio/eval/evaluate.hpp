@@ -21,11 +21,15 @@
 // for a distance window) is JSON null and explained in "notes"; no NaN is ever written.
 #pragma once
 
+#include <filesystem>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <string>
 #include <vector>
 
 #include "proprio/datasets/dataset.hpp"
 #include "proprio/datasets/outputs.hpp"
+#include "proprio/datasets/stream.hpp"
 
 namespace proprio::eval {
 
@@ -53,8 +57,45 @@ struct EvalOptions {
 ///
 /// Returns {"estimator", "overall": {...}, "segments": [{"label", "t_begin", "t_end", ...}],
 /// "terrains": {label: {...}}, "alignment": {...}, "association": {...}, "options": {...},
-/// "notes": [...]}; the metric keys are listed in docs/evaluation.md.
+/// "notes": [...]}; the metric keys are listed in docs/evaluation.md. The same numbers, bit for
+/// bit, as a RunEvaluator fed the same rows (this is one).
 nlohmann::json evaluateRun(const data::Dataset& dataset, const data::Trajectory& trajectory,
                            const data::ContactEstimates* contacts /*nullable*/, const EvalOptions& options = {});
+
+/// evaluateRun while an estimator runs: its rows are added in time order as they are produced,
+/// the ground truth and the true contacts are pulled from their sources as far as the rows reach,
+/// and finish() returns the metrics. Memory does not grow with the log but for a few numbers per
+/// true stance (the contact latencies, 32 bytes per stance and foot): the samples at ground-truth
+/// rate that the whole-span metrics need (alignments, ATE, slopes, RPE) are kept in an unnamed
+/// temporary file in `scratch_dir` (about 0.4 kB per ground-truth sample: 350 MB per hour at 250
+/// Hz; it disappears with the evaluator), and the contact metrics are computed as the rows come.
+/// Not thread-safe: one thread feeds and finishes it.
+class RunEvaluator {
+ public:
+  /// `meta`: the dataset's (segments, terrain); `contact_truth` null when the dataset has no
+  /// contacts.csv; `estimator` is the "estimator" of the result; `gt_file` names groundtruth.csv
+  /// in errors; `label` names what I/O errors of the temporary file concern (never its path).
+  /// Throws kBadOption for bad options.
+  RunEvaluator(const data::DatasetMeta& meta, data::GroundTruthSource& gt, data::ContactTruthSource* contact_truth,
+               std::string estimator, std::string gt_file, const EvalOptions& options = {},
+               const std::filesystem::path& scratch_dir = {}, std::string label = "metrics");
+  ~RunEvaluator();
+  RunEvaluator(const RunEvaluator&) = delete;
+  RunEvaluator& operator=(const RunEvaluator&) = delete;
+
+  /// Rows [begin, end) of the trajectory (after the rows added before; its optional var_p and
+  /// var_v blocks present in every call or in none).
+  void addTrajectory(const data::Trajectory& rows, std::size_t begin, std::size_t end);
+  /// Rows [begin, end) of the contact estimates (the same feet in every call). Never called: the
+  /// run has no contact estimates.
+  void addContacts(const data::ContactEstimates& rows, std::size_t begin, std::size_t end);
+  /// After the last rows: reads the sources to their ends and computes the metrics (evaluateRun's
+  /// result and errors). Call once.
+  nlohmann::json finish();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace proprio::eval
