@@ -4,6 +4,7 @@
 #   ./proprio.sh demo     the same build, then simulate rigid and soft logs, run every estimator,
 #                         print the comparison table and write figures to out/demo/
 #   ./proprio.sh bench    build and run the benchmarks (speed targets)
+#   ./proprio.sh memory   peak memory and time of `proprio run` on 60 s .. 1 h logs (minutes; ~4 GB of data)
 #   ./proprio.sh sweep    accuracy of every estimator over seeds (300 s logs; minutes)
 #   ./proprio.sh build    only install and build
 #   ./proprio.sh deps     only install missing packages
@@ -66,6 +67,10 @@ case "$cmd" in
     build
     shift
     exec "$here/apps/bench/run.sh" "$BUILD_DIR" "$@" ;;
+  memory)
+    build
+    shift
+    exec "$here/apps/bench/memory.sh" "$BUILD_DIR" "$@" ;;
   demo)
     build
     shift
@@ -75,7 +80,7 @@ case "$cmd" in
     shift
     exec "$here/apps/seed_sweep.sh" "$BUILD_DIR" "$@" ;;
   help|-h|--help)
-    sed -n '2,10p' "$0" | sed 's/^# \{0,1\}//' ;;
+    sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//' ;;
   *)
     [ -x "$BUILD_DIR/apps/proprio" ] || build
     cli "$@" ;;
