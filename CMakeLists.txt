@@ -5,7 +5,10 @@ project(proprio VERSION 0.1.0 LANGUAGES CXX)
 # Options
 # ---------------------------------------------------------------------------
 option(PROPRIO_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
-option(PROPRIO_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+# PROPRIO_SANITIZE: OFF, address (AddressSanitizer + UndefinedBehaviorSanitizer; ON means this
+# too) or thread (ThreadSanitizer: `./proprio.sh tsan` builds build-tsan/ with it).
+set(PROPRIO_SANITIZE OFF CACHE STRING "Sanitizers: OFF, address (ASan + UBSan) or thread (TSan)")
+set_property(CACHE PROPRIO_SANITIZE PROPERTY STRINGS OFF address thread)
 option(PROPRIO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PROPRIO_BUILD_BENCH "Build the Google Benchmark programs" ON)
 
@@ -48,10 +51,18 @@ endif()
 if(PROPRIO_WERROR)
   target_compile_options(proprio_build_flags INTERFACE -Werror)
 endif()
-if(PROPRIO_SANITIZE)
+string(TOLOWER "${PROPRIO_SANITIZE}" proprio_sanitize)
+if(proprio_sanitize MATCHES "^(address|on|true|1|yes)$")
   target_compile_options(proprio_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
     -fno-sanitize-recover=undefined)
   target_link_options(proprio_build_flags INTERFACE -fsanitize=address,undefined)
+elseif(proprio_sanitize STREQUAL "thread")
+  # Every proprio target is instrumented (the libraries through proprio_build_flags, which each
+  # links privately, the programs and tests directly); -O1 keeps the reports' stacks readable.
+  target_compile_options(proprio_build_flags INTERFACE -fsanitize=thread -fno-omit-frame-pointer -O1)
+  target_link_options(proprio_build_flags INTERFACE -fsanitize=thread)
+elseif(NOT proprio_sanitize MATCHES "^(off|false|0|no|)$")
+  message(FATAL_ERROR "PROPRIO_SANITIZE=${PROPRIO_SANITIZE}: expected OFF, address or thread")
 endif()
 # Debug builds fill every Eigen matrix with NaN so that a read before write shows up.
 target_compile_definitions(proprio_build_flags INTERFACE $<$<CONFIG:Debug>:EIGEN_INITIALIZE_MATRICES_BY_NAN>)

@@ -6,6 +6,7 @@
 #   ./proprio.sh bench    build and run the benchmarks (speed targets)
 #   ./proprio.sh memory   peak memory and time of `proprio run` on 60 s .. 1 h logs (minutes; ~4 GB of data)
 #   ./proprio.sh sweep    accuracy of every estimator over seeds (300 s logs; minutes)
+#   ./proprio.sh tsan     ThreadSanitizer build in build-tsan/, then the tests of the threaded parts
 #   ./proprio.sh build    only install and build
 #   ./proprio.sh deps     only install missing packages
 #   ./proprio.sh <cmd> …  anything else is forwarded to the CLI (build/apps/proprio <cmd> …)
@@ -55,6 +56,28 @@ build() {
 
 cli() { "$BUILD_DIR/apps/proprio" "$@"; }
 
+# The threaded parts under ThreadSanitizer: the streaming readers, the output writer and the CLI
+# (which runs them all), built with PROPRIO_SANITIZE=thread into build-tsan/ (only the targets
+# those tests need). A race fails the test (TSan's exit code 66).
+TSAN_DIR="${PROPRIO_TSAN_DIR:-$here/build-tsan}"
+TSAN_TESTS='^(OutputWriter|Stream|CliTest)\.'
+tsan() {
+  install_deps
+  local werror=OFF
+  [ "${CI:-}" = "true" ] && werror=ON
+  if [ ! -f "$TSAN_DIR/CMakeCache.txt" ]; then
+    cmake -S "$here" -B "$TSAN_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DPROPRIO_SANITIZE=thread \
+      -DPROPRIO_BUILD_BENCH=OFF -DPROPRIO_WERROR="$werror" >/dev/null
+  else
+    cmake "$TSAN_DIR" -DPROPRIO_WERROR="$werror" >/dev/null
+  fi
+  log "building the ThreadSanitizer targets ($JOBS jobs) into $TSAN_DIR"
+  cmake --build "$TSAN_DIR" -j "$JOBS" --target proprio test_datasets test_cli
+  cd "$TSAN_DIR"
+  TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1 second_deadlock_stack=1}" \
+    ctest --output-on-failure -j "$JOBS" -R "$TSAN_TESTS"
+}
+
 cmd="${1:-help}"
 case "$cmd" in
   deps) install_deps ;;
@@ -75,12 +98,13 @@ case "$cmd" in
     build
     shift
     exec "$here/apps/demo.sh" "$BUILD_DIR" "$@" ;;
+  tsan) tsan ;;
   sweep)
     build
     shift
     exec "$here/apps/seed_sweep.sh" "$BUILD_DIR" "$@" ;;
   help|-h|--help)
-    sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//' ;;
+    sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//' ;;
   *)
     [ -x "$BUILD_DIR/apps/proprio" ] || build
     cli "$@" ;;

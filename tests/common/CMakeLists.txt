@@ -1,5 +1,6 @@
 # Helpers shared by several test binaries.
-# proprio_test_alloc_counter: counts heap allocations (malloc family, or operator new under ASan)
+# proprio_test_alloc_counter: counts heap allocations (malloc family, or operator new under ASan
+# and TSan)
 # between startCountingAllocations() and stopCountingAllocations().
 add_library(proprio_test_alloc_counter STATIC alloc_counter.cpp)
 target_include_directories(proprio_test_alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,7 +1,8 @@
 // Heap allocation counter for tests. In a normal build it interposes glibc's malloc family
 // (forwarding to __libc_malloc & co.), so it sees both operator new (which calls malloc) and
-// Eigen's allocations (which call malloc directly). Under AddressSanitizer, which owns malloc,
-// it replaces the global operator new instead (Eigen's mallocs are then not counted).
+// Eigen's allocations (which call malloc directly). Under AddressSanitizer or ThreadSanitizer,
+// which own malloc, it replaces the global operator new instead (Eigen's mallocs are then not
+// counted).
 #include <atomic>
 #include <cstddef>
 #include <cstdlib>
@@ -27,7 +28,7 @@ long stopCountingAllocations() {
   return g_allocations.load();
 }
 bool countsMalloc() {
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
   return false;
 #else
   return true;
@@ -35,7 +36,7 @@ bool countsMalloc() {
 }
 }  // namespace proprio::test
 
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 void* operator new(std::size_t n) {
   count();
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
