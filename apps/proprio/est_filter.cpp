@@ -1,6 +1,6 @@
 // The paper's causal estimator (proprio::filter::ProprioFilter) as a `proprio run` estimator:
-// reads the `filter:` section of the configuration and streams the dataset through the filter
-// (runOverDataset), its rows going to `proprio run`'s output channel while it runs.
+// reads the `filter:` section of the configuration and makes the filter for the dataset's robot
+// and IMU mount.
 #include <yaml-cpp/yaml.h>
 
 #include "estimators.hpp"
@@ -17,33 +17,27 @@ filter::FilterOptions defaultsFor(bool terrain) {
   return o;
 }
 
-EstimatorOutput runFilter(bool terrain, const data::Dataset& ds, const YAML::Node& section, const std::string& file,
-                          nlohmann::json& used_config, const std::function<void(double)>& progress,
-                          OutputChannel* channel) {
+std::unique_ptr<legged::Estimator> makeFilter(bool terrain, const data::DatasetHead& ds, const YAML::Node& section,
+                                              const std::string& file, nlohmann::json& used_config) {
   const filter::FilterOptions options = filter::filterOptionsFromYaml(section, file, defaultsFor(terrain));
   used_config = yamlToJson(YAML::Load(filter::filterOptionsToYaml(options)));
   ImuExtrinsics mount;
   mount.R_b_imu = ds.meta.R_b_imu;
   mount.p_b_imu = ds.meta.p_b_imu;
-  filter::ProprioFilter f(ds.robot, mount, options);
-  return runOverDataset(f, ds, progress, channel);
+  return std::make_unique<filter::ProprioFilter>(ds.robot, mount, options);
 }
 
 PROPRIO_ESTIMATOR({"filter", "The paper's causal estimator: GRF contact, leg odometry, NLO + XKF attitude, LTV KF", 10,
                    [] { return filter::filterOptionsToYaml(defaultsFor(false)); },
-                   [](const data::Dataset& ds, const YAML::Node& section, const std::string& file, nlohmann::json& used,
-                      const std::function<void(double)>& progress, OutputChannel* channel) {
-                     return runFilter(false, ds, section, file, used, progress, channel);
-                   }});
+                   [](const data::DatasetHead& ds, const YAML::Node& section, const std::string& file,
+                      nlohmann::json& used) { return makeFilter(false, ds, section, file, used); }});
 
 PROPRIO_ESTIMATOR({"filter_terrain",
                    "The paper's filter, terrain-aware: footholds and compliance in the KF, terrain height continuity "
                    "(docs/terrain.md)",
                    15, [] { return filter::filterOptionsToYaml(defaultsFor(true)); },
-                   [](const data::Dataset& ds, const YAML::Node& section, const std::string& file, nlohmann::json& used,
-                      const std::function<void(double)>& progress, OutputChannel* channel) {
-                     return runFilter(true, ds, section, file, used, progress, channel);
-                   }});
+                   [](const data::DatasetHead& ds, const YAML::Node& section, const std::string& file,
+                      nlohmann::json& used) { return makeFilter(true, ds, section, file, used); }});
 
 }  // namespace
 

@@ -1,8 +1,8 @@
 // The factor-graph smoothers (proprio::smoother::FactorGraphSmoother) as `proprio run`
-// estimators: "smoother" (fixed-lag, causal) and "batch" (the whole log in one problem). Each
-// reads its own YAML section (the same keys, smoother/options.hpp) and streams the dataset
-// through the smoother (runOverDataset): the fixed-lag smoother's rows go to the output channel
-// while it runs, the batch smoother's when it has solved the whole log.
+// estimators: "smoother" (fixed-lag, causal: its rows are written while it runs) and "batch" (the
+// whole log in one problem: its rows come when it has solved the whole log), each also
+// terrain-aware ("smoother_terrain", "batch_terrain", docs/terrain.md). Each reads its own YAML
+// section (the same keys, smoother/options.hpp).
 #include <yaml-cpp/yaml.h>
 
 #include "estimators.hpp"
@@ -24,27 +24,24 @@ smoother::SmootherOptions defaultsFor(Mode mode, bool terrain) {
   return o;
 }
 
-EstimatorOutput runSmoother(Mode mode, bool terrain, const data::Dataset& ds, const YAML::Node& section,
-                            const std::string& file, nlohmann::json& used_config,
-                            const std::function<void(double)>& progress, OutputChannel* channel) {
+std::unique_ptr<legged::Estimator> makeSmoother(Mode mode, bool terrain, const data::DatasetHead& ds,
+                                                const YAML::Node& section, const std::string& file,
+                                                nlohmann::json& used_config) {
   const smoother::SmootherOptions options =
       smoother::smootherOptionsFromYaml(section, file, defaultsFor(mode, terrain));
   used_config = yamlToJson(YAML::Load(smoother::smootherOptionsToYaml(options)));
   ImuExtrinsics mount;
   mount.R_b_imu = ds.meta.R_b_imu;
   mount.p_b_imu = ds.meta.p_b_imu;
-  smoother::FactorGraphSmoother s(ds.robot, mount, options);
-  return runOverDataset(s, ds, progress, channel);
+  return std::make_unique<smoother::FactorGraphSmoother>(ds.robot, mount, options);
 }
 
 std::string defaultsOf(Mode mode, bool terrain) { return smoother::smootherOptionsToYaml(defaultsFor(mode, terrain)); }
 
-#define PROPRIO_SMOOTHER(NAME, DESCRIPTION, ORDER, MODE, TERRAIN)                                                  \
-  PROPRIO_ESTIMATOR({NAME, DESCRIPTION, ORDER, [] { return defaultsOf(MODE, TERRAIN); },                          \
-                     [](const data::Dataset& ds, const YAML::Node& section, const std::string& file,             \
-                        nlohmann::json& used, const std::function<void(double)>& progress, OutputChannel* channel) { \
-                       return runSmoother(MODE, TERRAIN, ds, section, file, used, progress, channel);             \
-                     }})
+#define PROPRIO_SMOOTHER(NAME, DESCRIPTION, ORDER, MODE, TERRAIN)                                              \
+  PROPRIO_ESTIMATOR({NAME, DESCRIPTION, ORDER, [] { return defaultsOf(MODE, TERRAIN); },                      \
+                     [](const data::DatasetHead& ds, const YAML::Node& section, const std::string& file,     \
+                        nlohmann::json& used) { return makeSmoother(MODE, TERRAIN, ds, section, file, used); }})
 
 PROPRIO_SMOOTHER("smoother",
                  "Fixed-lag factor-graph smoother (Ceres): IMU preintegration + soft-contact leg-odometry factors, "

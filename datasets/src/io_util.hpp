@@ -67,8 +67,8 @@ void checkQuaternion(const CsvFile& csv, std::size_t row, int qw_column, Quat& q
 /// The doubles of a vector of Vec3 / Quat (x, y, z per Vec3; x, y, z, w per Quat, Eigen's
 /// order), for CsvFile::ColumnSink.
 static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Quat) == 4 * sizeof(double));
-inline double* vec3Data(std::vector<Vec3>& v) { return reinterpret_cast<double*>(v.data()); }
-inline double* quatData(std::vector<Quat>& v) { return reinterpret_cast<double*>(v.data()); }
+inline double* vec3Data(Vec3* v) { return reinterpret_cast<double*>(v); }
+inline double* quatData(Quat* q) { return reinterpret_cast<double*>(q); }
 
 /// The time column as a vector.
 std::vector<double> timeColumn(const CsvFile& csv, int t_col);
@@ -81,10 +81,11 @@ std::uint8_t flagValue(const CsvFile& csv, std::size_t row, int c, double v);
 /// A file written piece by piece to a temporary sibling (`<name>.part.<pid>.<n>`) and renamed
 /// to `path` by commit(), so that a long output never sits in memory whole and is still never seen
 /// half-written (the streaming counterpart of core's writeFileAtomic). Destroyed uncommitted, the
-/// temporary is removed. Errors are InputError(kIo) naming `path`.
+/// temporary is removed. Errors are InputError(kIo) naming `display` (default: `path`), never
+/// the temporary.
 class AtomicFileWriter {
  public:
-  explicit AtomicFileWriter(std::filesystem::path path);
+  explicit AtomicFileWriter(std::filesystem::path path, std::filesystem::path display = {});
   ~AtomicFileWriter();
   AtomicFileWriter(const AtomicFileWriter&) = delete;
   AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
@@ -102,6 +103,7 @@ class AtomicFileWriter {
 
  private:
   std::filesystem::path path_;
+  std::string label_;  ///< what errors name
   std::filesystem::path tmp_;
   int fd_ = -1;
 };
