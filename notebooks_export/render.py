@@ -57,15 +57,26 @@ class BadInput(Exception):
 # --------------------------------------------------------------------------------------------
 # Loading
 # --------------------------------------------------------------------------------------------
-def read_csv(path):
-    """A proprio CSV as {column: numpy array}."""
+def read_csv(path, text_columns=()):
+    """A proprio CSV as {column: numpy array}; the columns named in text_columns (terrain.csv's
+    leg) as arrays of strings, the others as numbers."""
     if not os.path.isfile(path):
         raise BadInput(f"{path}: file not found")
     with open(path, encoding="utf-8") as f:
         header = f.readline().strip().split(",")
     if not header or header == [""]:
         raise BadInput(f"{path}:1:1: empty file")
+    text = {i for i, name in enumerate(header) if name in text_columns}
     try:
+        if text:
+            cols = [i for i in range(len(header)) if i not in text]
+            data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, usecols=cols)
+            words = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, usecols=sorted(text), dtype=str)
+            out = {header[i]: data[:, k] for k, i in enumerate(cols)}
+            out.update({header[i]: words[:, k] for k, i in enumerate(sorted(text))})
+            if data.shape[0] == 0:
+                raise BadInput(f"{path}: no rows")
+            return out
         data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     except ValueError as e:
         raise BadInput(f"{path}: {e}") from e
@@ -139,6 +150,8 @@ class Estimator:
         self.contacts = read_csv(p) if os.path.isfile(p) else None
         p = os.path.join(self.dir, "metrics.json")
         self.metrics = json.load(open(p, encoding="utf-8")) if os.path.isfile(p) else None
+        p = os.path.join(self.dir, "terrain.csv")
+        self.terrain = read_csv(p, text_columns=("leg",)) if os.path.isfile(p) else None
         self._start = None
 
     def start_alignment(self):
@@ -495,6 +508,45 @@ def fig_error(run):
 
 
 # --------------------------------------------------------------------------------------------
+# What ground the robot walked on: the terrain-aware estimators' stiffness per foot and stance
+# --------------------------------------------------------------------------------------------
+SEGMENT_COLORS = {"rigid": "0.93", "soft": "#f6dcc3", "mixed": "#e3e9f5"}
+
+
+def fig_terrain(run):
+    """Per terrain-aware estimator, the secant stiffness of every stance (terrain.csv) over time,
+    one marker series per foot, log scale, with the dataset's terrain segments shaded; None when
+    no estimator of the run wrote terrain.csv."""
+    ests = [e for e in run.estimators if e.terrain is not None and len(e.terrain.get("t_touchdown", [])) > 0]
+    if not ests:
+        return None
+    fig, axes = plt.subplots(len(ests), 1, figsize=(11, 2.8 * len(ests) + 0.6), sharex=True, squeeze=False)
+    feet = run.feet()
+    for ax, e in zip(axes[:, 0], ests):
+        for a, b, label in run.segments():
+            ax.axvspan(a, b, color=SEGMENT_COLORS.get(label, "0.9"), lw=0, zorder=0)
+            ax.text(0.5 * (a + b), 1.0, label, transform=ax.get_xaxis_transform(), ha="center", va="bottom",
+                    fontsize=7, color="0.35")
+        tr = e.terrain
+        mid = 0.5 * (tr["t_touchdown"] + tr["t_liftoff"])
+        names = feet + sorted(set(tr["leg"]) - set(feet))
+        for li, name in enumerate(names):
+            sel = (tr["leg"] == name) & (tr["samples"] >= 10)
+            if not np.any(sel):
+                continue
+            ax.semilogy(mid[sel], tr["secant_stiffness_npm"][sel], ".", ms=3, color=EST_COLORS[li % len(EST_COLORS)],
+                        label=name)
+        ax.set_ylabel("secant stiffness [N/m]")
+        ax.set_title(e.name, fontsize=9, loc="left")
+        ax.legend(loc="upper right", fontsize=7, ncol=4)
+    axes[-1, 0].set_xlabel("t [s] (stance midpoints)")
+    fig.suptitle(f"{run.name}: the ground under each foot, as the terrain-aware estimators estimated it "
+                 "(terrain segments of meta.yaml shaded)")
+    fig.tight_layout()
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
 # Drift per estimator and terrain
 # --------------------------------------------------------------------------------------------
 def fig_drift_bars(runs):
@@ -574,6 +626,11 @@ def render(run_dirs, figdir):
                 w.save(fig_error(r), f"error_{safe_name(r.name)}")
             else:
                 w.skip(f"error_{safe_name(r.name)}", "the dataset has no ground truth")
+            fig = fig_terrain(r)
+            if fig is None:
+                w.skip(f"terrain_{safe_name(r.name)}", "no terrain-aware estimator (terrain.csv) in the run")
+            else:
+                w.save(fig, f"terrain_{safe_name(r.name)}")
         fig = fig_drift_bars(runs)
         if fig is None:
             w.skip("drift_bars", "no metrics.json (run `proprio evaluate` first)")

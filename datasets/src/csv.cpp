@@ -961,6 +961,16 @@ void CsvWriter::header(const std::vector<std::string>& columns) {
   endRow();
 }
 
+void CsvWriter::fieldName(std::string_view text) {
+  for (const char c : text)
+    if (c == sep_ || c == '"' || c == '\n' || c == '\r')
+      throw std::invalid_argument(file_ + ": the name '" + std::string(text) + "' would need quoting in a CSV field");
+  ensure(text.size() + 2);
+  separate();
+  std::memcpy(buf_.data() + len_, text.data(), text.size());
+  len_ += text.size();
+}
+
 void CsvWriter::failNonFinite() const {
   throw InputError(ErrorKind::kNonFinite, file_, line_, static_cast<int>(len_ - line_begin_) + 1,
                    "refusing to write a non-finite value (field " + std::to_string(fields_in_row_) + " of the row)");

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "proprio/datasets/csv.hpp"
+#include "io_util.hpp"
 
 namespace proprio::data {
 
@@ -481,6 +482,42 @@ std::vector<OutputWriter::Timing> OutputWriter::timings() const {
 // EstimateFileSink
 // ------------------------------------------------------------------------------------------------
 
+const std::vector<std::string>& terrainCsvColumns() {
+  static const std::vector<std::string> columns = {
+      "leg",         "id",           "t_touchdown", "t_liftoff",   "foothold_x",  "foothold_y",
+      "foothold_z",  "var_foothold_z", "stiffness", "damping",     "mean_load_n", "secant_stiffness_npm",
+      "max_sinkage_m", "samples"};
+  return columns;
+}
+
+void putStanceRow(CsvWriter& w, const legged::StanceEstimate& s, const std::vector<std::string>& feet) {
+  if (s.leg < 0 || static_cast<std::size_t>(s.leg) >= feet.size())
+    throw std::logic_error("terrain.csv: stance of leg " + std::to_string(s.leg) + " outside the layout's feet");
+  w.fieldName(feet[static_cast<std::size_t>(s.leg)]);
+  w.field(s.id);
+  w.fieldFixed(s.t_touchdown, 6);
+  w.fieldFixed(s.t_liftoff, 6);
+  for (int i = 0; i < 3; ++i) w.fieldSignificant(s.foothold_w[i], 9);
+  w.fieldSignificant(s.var_foothold_z, 6);
+  w.fieldSignificant(s.stiffness, 6);
+  w.fieldSignificant(s.damping, 6);
+  w.fieldSignificant(s.mean_load_n, 6);
+  w.fieldSignificant(s.secant_stiffness, 6);
+  w.fieldSignificant(s.max_sinkage_m, 6);
+  w.field(static_cast<long long>(s.samples));
+  w.endRow();
+}
+
+struct EstimateFileSink::TerrainFile {
+  detail::AtomicFileWriter file;
+  CsvWriter w;
+  std::vector<std::string> feet;
+  TerrainFile(const fs::path& path, const fs::path& display, std::vector<std::string> legs)
+      : file(path, display), w(display.string(), 1 << 16), feet(std::move(legs)) {
+    w.header(terrainCsvColumns());
+  }
+};
+
 EstimateFileSink::EstimateFileSink(fs::path dir, fs::path final_dir, OutputWriter::Options options)
     : dir_(std::move(dir)), final_dir_(std::move(final_dir)), options_(options) {}
 
@@ -497,6 +534,17 @@ void EstimateFileSink::begin(const legged::EstimateLayout& layout) {
   writer_ = std::make_unique<OutputWriter>(dir_, final_dir_, layout, options_);
   for (auto& [fn, at_end] : consumers_) writer_->addConsumer(std::move(fn), std::move(at_end));
   consumers_.clear();
+  if (layout.terrain) {
+    const fs::path display = (final_dir_.empty() ? dir_ : final_dir_) / "terrain.csv";
+    terrain_ = std::make_unique<TerrainFile>(dir_ / "terrain.csv", display, layout.feet);
+  }
+}
+
+void EstimateFileSink::writeStance(const legged::StanceEstimate& s) {
+  if (!terrain_) return;  // a layout without terrain: nothing to write them to
+  putStanceRow(terrain_->w, s, terrain_->feet);
+  ++stances_;
+  terrain_->file.drain(terrain_->w, 1 << 16);
 }
 
 void EstimateFileSink::write(const legged::LeggedEstimate& e) {
@@ -521,6 +569,7 @@ void EstimateFileSink::end() {
 
 void EstimateFileSink::finish() {
   if (writer_) writer_->finish();
+  if (terrain_) terrain_->file.commit(terrain_->w);
 }
 
 }  // namespace proprio::data

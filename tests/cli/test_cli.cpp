@@ -190,6 +190,65 @@ TEST_F(CliTest, RunFilterWritesEveryFileAndMetrics) {
   EXPECT_TRUE(fs::exists(out / "run.json"));
 }
 
+/// Median of secant_stiffness_npm over the stances of terrain.csv with at least 10 samples that
+/// touched down after t_min; every row's leg is one of `legs`, its times ordered within the log.
+static double medianSecantStiffness(const fs::path& terrain_csv, double t_min, double t_end,
+                                    const std::vector<std::string>& legs, std::size_t* rows) {
+  std::ifstream in(terrain_csv);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "leg,id,t_touchdown,t_liftoff,foothold_x,foothold_y,foothold_z,var_foothold_z,stiffness,damping,"
+                  "mean_load_n,secant_stiffness_npm,max_sinkage_m,samples");
+  std::vector<double> k;
+  *rows = 0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (f.size() != 14u) {
+      ADD_FAILURE() << line;
+      continue;
+    }
+    ++*rows;
+    EXPECT_NE(std::find(legs.begin(), legs.end(), f[0]), legs.end()) << line;
+    const double t0 = std::stod(f[2]), t1 = std::stod(f[3]);
+    EXPECT_LE(0.0, t0) << line;
+    EXPECT_LE(t0, t1) << line;
+    EXPECT_LE(t1, t_end + 1e-9) << line;
+    if (t0 >= t_min && std::stoi(f[13]) >= 10) k.push_back(std::stod(f[11]));
+  }
+  if (k.empty()) return 0.0;
+  std::nth_element(k.begin(), k.begin() + static_cast<std::ptrdiff_t>(k.size() / 2), k.end());
+  return k[k.size() / 2];
+}
+
+TEST_F(CliTest, TerrainEstimatorsWriteTheGroundTheyStoodOn) {
+  // 6 s of rigid ground and of foam (meta.yaml: secant stiffness ~4 kN/m at the stance load);
+  // the terrain-aware estimators write terrain.csv, the plain filter does not.
+  const std::vector<std::string> legs{"LF", "RF", "LH", "RH"};
+  double median[2] = {0.0, 0.0};
+  const char* scenarios[2] = {"rigid", "foam"};
+  for (int i = 0; i < 2; ++i) {
+    const fs::path ds = dir_ / scenarios[i];
+    Result r = runCli(std::string("simulate --scenario ") + scenarios[i] + " --duration 6 --seed 2 --out " + ds.string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    const fs::path out = dir_ / ("run_" + std::string(scenarios[i]));
+    r = runCli("run --dataset " + ds.string() + " --estimator filter,filter_terrain,smoother_terrain --out " + out.string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_FALSE(fs::exists(out / "filter" / "terrain.csv"));
+    for (const char* est : {"filter_terrain", "smoother_terrain"}) {
+      std::size_t rows = 0;
+      const double k = medianSecantStiffness(out / est / "terrain.csv", 2.0, 6.0, legs, &rows);
+      EXPECT_GE(rows, 24u) << est;  // a trot at 1.4 Hz: 5.6 stances per second of log, less the start
+      if (std::string(est) == "smoother_terrain") median[i] = k;
+      std::printf("%s %s: %zu stances, median secant stiffness %.0f N/m\n", scenarios[i], est, rows, k);
+    }
+  }
+  EXPECT_GE(median[0], 10.0 * median[1]) << "rigid " << median[0] << " N/m, foam " << median[1] << " N/m";
+  EXPECT_GT(median[1], 1500.0);
+  EXPECT_LT(median[1], 10000.0);
+}
+
 TEST_F(CliTest, RunOnBadEvaluationStreamsWritesNothing) {
   // groundtruth.csv and contacts.csv are read while the estimator runs: their errors still give
   // file:line:column, exit code 2 and no output (nor temporaries).

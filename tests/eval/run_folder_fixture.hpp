@@ -14,6 +14,8 @@
 #include "proprio/core/atomic_output.hpp"
 #include "proprio/core/robot_loader.hpp"
 #include "proprio/datasets/io.hpp"
+#include "proprio/datasets/csv.hpp"
+#include "proprio/datasets/output_writer.hpp"
 #include "proprio/datasets/outputs.hpp"
 #include "proprio/eval/run_folder.hpp"
 
@@ -71,7 +73,8 @@ inline data::Dataset fixtureDataset() {
 }
 
 /// Writes dataset `data/` and run folder `run/` (estimators "filter" with covariance, contacts and
-/// leg odometry, and "smoother" without) under `root`, and each metrics.json. Returns the run folder.
+/// leg odometry, and "smoother" without, but with terrain.csv: stiff stances on the rigid half,
+/// soft ones on the foam half) under `root`, and each metrics.json. Returns the run folder.
 inline std::filesystem::path writeFixtureRun(const std::filesystem::path& root) {
   const data::Dataset ds = fixtureDataset();
   data::writeDataset(ds, root / "data");
@@ -119,6 +122,26 @@ inline std::filesystem::path writeFixtureRun(const std::filesystem::path& root) 
       }
       data::writeContactsCsv(ce, out / name / "contacts.csv");
       data::writeLegOdometryCsv(lo, out / name / "legodom.csv");
+    } else {
+      data::CsvWriter w((out / name / "terrain.csv").string());
+      w.header(data::terrainCsvColumns());
+      long long id = 0;
+      for (double t0 = 0.1; t0 + 0.45 < kFixtureDuration; t0 += 0.35)
+        for (int f = 0; f < 4; ++f) {
+          if (!fixtureStance(f, t0 + 0.01)) continue;
+          legged::StanceEstimate st;
+          st.leg = f;
+          st.id = id++;
+          st.t_touchdown = t0;
+          st.t_liftoff = t0 + 0.449;
+          st.mean_load_n = 200.0;
+          st.secant_stiffness = t0 < 4.0 ? 2e5 : 6e3;
+          st.stiffness = st.secant_stiffness;
+          st.max_sinkage_m = 2.0 * st.mean_load_n / st.secant_stiffness;
+          st.samples = 450;
+          data::putStanceRow(w, st, ds.contacts->feet);
+        }
+      writeFileAtomic(out / name / "terrain.csv", w.str());
     }
   }
   const nlohmann::json run{{"dataset", std::filesystem::absolute(root / "data").string()},

@@ -58,7 +58,8 @@ TEST(Render, EveryFigureIsDrawnWithTheExpectedSeries) {
     std::string name;
     std::size_t axes;
   };
-  const std::vector<Expect> expected{{"fig2_accz_grf", 2 * (1 + 4)}, {"fig3_posvel_run", 9}, {"error_run", 6}, {"drift_bars", 3}};
+  const std::vector<Expect> expected{{"fig2_accz_grf", 2 * (1 + 4)}, {"fig3_posvel_run", 9}, {"error_run", 6}, {"drift_bars", 3},
+                                     {"terrain_run", 1}};
   std::string pngs;
   for (const auto& e : expected) {
     const json* f = findFigure(manifest, e.name);
@@ -98,6 +99,8 @@ TEST(Render, EveryFigureIsDrawnWithTheExpectedSeries) {
     EXPECT_EQ(ax["series"], 2);
     EXPECT_EQ(ax["bands"], 1);
   }
+  // Terrain: the smoother's stances, one series per foot.
+  EXPECT_EQ((*findFigure(manifest, "terrain_run"))["axes"][0]["series"], 4);
   // Drift bars: one bar group per estimator.
   for (const auto& ax : (*findFigure(manifest, "drift_bars"))["axes"]) EXPECT_EQ(ax["bar_groups"], 2);
 

@@ -170,6 +170,9 @@ class CsvWriter {
   /// stamps on a micro-second grid); as fast otherwise.
   void fieldTime(double v);
   void field(long long v);
+  /// A text field as is (a name: throws std::invalid_argument when it holds the separator, a
+  /// quote or a line break, which would need quoting).
+  void fieldName(std::string_view text);
   /// v rounded to `decimals` (0..15) digits after the point, correctly (as printf's %.<d>f, ties
   /// to even), trailing zeros and a bare point dropped, no "-0": 1.25 -> "1.25", -1.2e-12 at 9
   /// decimals -> "0". Absolute error <= 0.5e-decimals. When |v| * 10^decimals >= 1e15 v is written

@@ -102,8 +102,18 @@ class OutputWriter {
   std::unique_ptr<Impl> impl_;
 };
 
+/// The columns of terrain.csv (datasets/FORMAT.md, "Outputs"): one row per finished stance of a
+/// terrain-aware estimator.
+const std::vector<std::string>& terrainCsvColumns();
+/// One row of terrain.csv for `stance` (its leg named from `feet`, model order). Throws
+/// std::logic_error for a leg outside `feet`, InputError(kNonFinite) for a non-finite value.
+void putStanceRow(CsvWriter& w, const legged::StanceEstimate& stance, const std::vector<std::string>& feet);
+
 /// The estimate sink `proprio run` hands an estimator: every estimate as a row of an
-/// OutputWriter's blocks. The writer is made at begin() (the layout fixes the columns).
+/// OutputWriter's blocks. The writer is made at begin() (the layout fixes the columns). A
+/// terrain-aware layout (EstimateLayout::terrain) also gets terrain.csv, one row per stance as the
+/// estimator finishes it (a few per second: written on the estimator's thread, drained to the file
+/// every 64 KiB), renamed into place by finish() after the other files.
 class EstimateFileSink final : public legged::EstimateSink {
  public:
   EstimateFileSink(std::filesystem::path dir, std::filesystem::path final_dir, OutputWriter::Options options = {});
@@ -112,10 +122,12 @@ class EstimateFileSink final : public legged::EstimateSink {
   void addConsumer(BlockConsumer consumer, std::function<void()> at_end = {});
   void begin(const legged::EstimateLayout& layout) override;
   void write(const legged::LeggedEstimate& estimate) override;
+  void writeStance(const legged::StanceEstimate& stance) override;
   void end() override;
   /// After end(): OutputWriter::finish() (nothing to do when begin() never came).
   void finish();
   std::size_t rows() const { return rows_; }
+  std::size_t stances() const { return stances_; }
   /// The writer (null before begin()).
   OutputWriter* writer() { return writer_.get(); }
 
@@ -126,7 +138,9 @@ class EstimateFileSink final : public legged::EstimateSink {
   legged::EstimateLayout layout_;
   std::unique_ptr<OutputWriter> writer_;
   OutputBlock* block_ = nullptr;
-  std::size_t in_block_ = 0, rows_ = 0;
+  std::size_t in_block_ = 0, rows_ = 0, stances_ = 0;
+  struct TerrainFile;
+  std::unique_ptr<TerrainFile> terrain_;
 };
 
 }  // namespace proprio::data
