@@ -361,7 +361,6 @@ void FactorGraphSmoother::finish(legged::EstimateSink* sink) {
     for (const auto& st : stances_) {
       if (st->block == nullptr || st->retired) continue;
       finished_stances_.push_back(stanceEstimate(*st, st->block));
-      ++stats_.stances;
     }
     return;
   }
@@ -393,7 +392,6 @@ void FactorGraphSmoother::finish(legged::EstimateSink* sink) {
   for (const auto& st : stances_) {
     if (st->block == nullptr) continue;
     finished_stances_.push_back(stanceEstimate(*st, st->block));
-    ++stats_.stances;
   }
 }
 

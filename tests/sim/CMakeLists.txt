@@ -5,3 +5,8 @@ proprio_test(NAME test_scenarios SOURCES test_scenarios.cpp DEPS proprio::sim TI
 proprio_test(NAME test_sweep SOURCES test_sweep.cpp DEPS TIMEOUT 900 LABELS slow)
 add_dependencies(test_sweep proprio)
 target_compile_definitions(test_sweep PRIVATE PROPRIO_CLI="$<TARGET_FILE:proprio>")
+# The terrain-aware estimators' targets (issue 13) on both engines' scenarios, through the binary.
+proprio_test(NAME test_terrain_targets SOURCES test_terrain_targets.cpp DEPS proprio::datasets nlohmann_json::nlohmann_json
+  TIMEOUT 900 LABELS slow)
+add_dependencies(test_terrain_targets proprio)
+target_compile_definitions(test_terrain_targets PRIVATE PROPRIO_CLI="$<TARGET_FILE:proprio>")
