@@ -165,9 +165,10 @@ void TerrainKalmanFilter::touchdown(int leg, double t, const Vec3& c_w, double f
   const auto& h = o_.height;
   if (!h.enabled) return;
   const Vec3 f = x_.segment<3>(b);
-  const legged::MapFoothold* ref = map.earliest(f, h.same_spot_m, t - h.max_age_s, t, id);
+  const int leg_only = legged::TerrainMap::legFilter(h, leg);
+  const legged::MapFoothold* ref = map.earliest(f, h.same_spot_m, t - h.max_age_s, t, id, leg_only);
   const bool same_spot = ref != nullptr;
-  if (!same_spot) ref = map.nearest(f, h.radius_m, t - h.max_age_s, t, id);
+  if (!same_spot) ref = map.nearest(f, h.radius_m, t - h.max_age_s, t, id, leg_only);
   if (ref == nullptr) return;
   const double dist = (ref->p_w.head<2>() - f.head<2>()).norm();
   const double var = h.variance(dist) + ref->var_z;

@@ -502,6 +502,7 @@ void FactorGraphSmoother::addHeightLink(Stance& s) {
     if (o.get() == &s || o->block == nullptr || o->retired || o->t_touchdown >= s.t_touchdown) continue;
     if (o->t_touchdown < s.t_touchdown - h.max_age_s) continue;
     if (o->contact_samples < kMinLinkSamples) continue;  // a touchdown bounce, not a foothold
+    if (h.same_foot_only && o->leg != s.leg) continue;
     const double d2 = (Eigen::Map<const Eigen::Vector2d>(o->block) - f.head<2>()).squaredNorm();
     if (d2 < same2 && o->leg_stance_index >= kWarmupStances && (spot == nullptr || o->t_touchdown < spot->t_touchdown))
       spot = o.get();
@@ -511,8 +512,9 @@ void FactorGraphSmoother::addHeightLink(Stance& s) {
     }
   }
   // From the map: the spot's reference (same spot), else the nearest within the radius.
-  const legged::MapFoothold* m = map_.earliest(f, h.same_spot_m, s.t_touchdown - h.max_age_s, s.t_touchdown, s.id);
-  if (m == nullptr) m = map_.nearest(f, h.radius_m, s.t_touchdown - h.max_age_s, s.t_touchdown, s.id);
+  const int leg_only = legged::TerrainMap::legFilter(h, s.leg);
+  const legged::MapFoothold* m = map_.earliest(f, h.same_spot_m, s.t_touchdown - h.max_age_s, s.t_touchdown, s.id, leg_only);
+  if (m == nullptr) m = map_.nearest(f, h.radius_m, s.t_touchdown - h.max_age_s, s.t_touchdown, s.id, leg_only);
   const double dm2 = m != nullptr ? (m->p_w.head<2>() - f.head<2>()).squaredNorm() : 1e300;
   const bool batch = options_.mode == Mode::kBatch;
   if (spot != nullptr) {

@@ -69,7 +69,23 @@ TEST(TerrainMap, NearestAndEarliestWithinRadiusAndTime) {
   map.put({Vec3(5.0, 0.0, 0.0), 1e-4, 4.0, 1, 4});            // capacity 3: the oldest slot goes
   EXPECT_EQ(map.size(), 3u);
   EXPECT_EQ(map.earliest(q, 0.1, 0.0, 10.0, -1)->id, 2);
+  // One foot's footholds only: leg 1's foothold at the query point hides leg 0's unless the
+  // search is for leg 0.
+  TerrainMap two(4);
+  two.put({Vec3(0.0, 0.0, 0.10), 1e-4, 1.0, 0, 1});
+  two.put({Vec3(0.03, 0.0, 0.30), 1e-4, 2.0, 1, 2});
+  ASSERT_NE(two.nearest(q, 0.1, 0.0, 10.0, -1), nullptr);
+  EXPECT_EQ(two.nearest(q, 0.1, 0.0, 10.0, -1)->id, 2);
+  ASSERT_NE(two.nearest(q, 0.1, 0.0, 10.0, -1, 0), nullptr);
+  EXPECT_EQ(two.nearest(q, 0.1, 0.0, 10.0, -1, 0)->id, 1);
+  ASSERT_NE(two.earliest(q, 0.1, 0.0, 10.0, -1, 1), nullptr);
+  EXPECT_EQ(two.earliest(q, 0.1, 0.0, 10.0, -1, 1)->id, 2);
+  EXPECT_EQ(two.nearest(q, 0.1, 0.0, 10.0, -1, 2), nullptr);
   TerrainHeightOptions h;
+  EXPECT_TRUE(h.same_foot_only);
+  EXPECT_EQ(TerrainMap::legFilter(h, 3), 3);
+  h.same_foot_only = false;
+  EXPECT_EQ(TerrainMap::legFilter(h, 3), -1);
   EXPECT_NEAR(h.variance(0.0), h.sigma0_m * h.sigma0_m, 1e-18);
   EXPECT_NEAR(h.variance(0.2), h.sigma0_m * h.sigma0_m + std::pow(h.slope_per_m * 0.2, 2), 1e-18);
   h.radius_m = 0.0;

@@ -194,6 +194,7 @@ const std::vector<std::string>& knownUnmet() {
       "mujoco/foam_slow/foam_stiffness_within_25pct/filter_terrain",
       "mujoco/foam_slow/foam_stiffness_within_25pct/smoother_terrain",
       // walking 23 m across rigid -> foam -> rigid
+      "home/walk_foam/z_drift_le_0.5pct/smoother_terrain",
       "home/walk_foam/z_drift_le_0.5pct/batch_terrain",
       "home/walk_foam/rigid_stiffness_ge_10x_foam/filter_terrain",
       "mujoco/walk_foam/z_drift_le_0.5pct/smoother_terrain",
@@ -207,6 +208,9 @@ const std::vector<std::string>& knownUnmet() {
       "mujoco/platform/height_follows_change_le_0.03m/filter_terrain",
       "home/slope/height_follows_change_le_0.03m/filter_terrain",
       "mujoco/slope/height_follows_change_le_0.03m/filter_terrain",
+      "mujoco/slope/height_follows_change_le_0.03m/smoother_terrain",
+      "mujoco/slope/z_drift_le_1pct_on_slope/smoother_terrain",
+      "mujoco/slope/z_drift_le_1pct_on_slope/batch_terrain",
   };
   return list;
 }

@@ -52,7 +52,9 @@ std::vector<config::OptionEntry> terrainSchema(bool& enabled, ComplianceOptions&
                        field("slope_per_m", &height.slope_per_m, "[m/m] height change per metre tolerated"),
                        field("loss_scale", &height.loss_scale, "[sigma] Cauchy scale (steps win over the prior)"),
                        field("same_spot_m", &height.same_spot_m, "[m] closer footholds are the same spot: no robust loss"),
-                       field("max_age_s", &height.max_age_s, "[s] older footholds are ignored")})};
+                       field("max_age_s", &height.max_age_s, "[s] older footholds are ignored"),
+                       field("same_foot_only", &height.same_foot_only,
+                             "relate a foothold only to the same foot's earlier ones (docs/terrain.md)")})};
   for (auto& e : extra) out.push_back(std::move(e));
   return out;
 }

@@ -36,12 +36,12 @@ void TerrainMap::put(const MapFoothold& f) {
 }
 
 const MapFoothold* TerrainMap::nearest(const Vec3& p_w, double radius_m, double t_min, double t_max,
-                                       long long exclude_id) const {
+                                       long long exclude_id, int leg) const {
   const MapFoothold* best = nullptr;
   double best_d2 = radius_m * radius_m;
   for (std::size_t i = 0; i < count_; ++i) {
     const MapFoothold& f = ring_[i];
-    if (f.id == exclude_id || f.t > t_max || f.t < t_min) continue;
+    if (f.id == exclude_id || f.t > t_max || f.t < t_min || (leg >= 0 && f.leg != leg)) continue;
     const double d2 = (f.p_w.head<2>() - p_w.head<2>()).squaredNorm();
     if (d2 <= best_d2) {
       best_d2 = d2;
@@ -52,12 +52,12 @@ const MapFoothold* TerrainMap::nearest(const Vec3& p_w, double radius_m, double 
 }
 
 const MapFoothold* TerrainMap::earliest(const Vec3& p_w, double radius_m, double t_min, double t_max,
-                                        long long exclude_id) const {
+                                        long long exclude_id, int leg) const {
   const MapFoothold* best = nullptr;
   const double r2 = radius_m * radius_m;
   for (std::size_t i = 0; i < count_; ++i) {
     const MapFoothold& f = ring_[i];
-    if (f.id == exclude_id || f.t > t_max || f.t < t_min || !f.reference) continue;
+    if (f.id == exclude_id || f.t > t_max || f.t < t_min || !f.reference || (leg >= 0 && f.leg != leg)) continue;
     if ((f.p_w.head<2>() - p_w.head<2>()).squaredNorm() > r2) continue;
     if (best == nullptr || f.t < best->t) best = &f;
   }

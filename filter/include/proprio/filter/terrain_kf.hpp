@@ -33,9 +33,18 @@
 
 namespace proprio::filter {
 
+/// The filter's height continuity relates a foothold to any foot's earlier ones: in the filter
+/// a walk's only height references are the footholds the other feet left (on a 90 s walk, same
+/// foot only drifted -12.5 m against -2.2 m over 300 s with every foot; docs/terrain.md).
+inline legged::TerrainHeightOptions filterHeightDefaults() {
+  legged::TerrainHeightOptions h;
+  h.same_foot_only = false;
+  return h;
+}
+
 struct TerrainKfOptions {
   legged::ComplianceOptions compliance;
-  legged::TerrainHeightOptions height;
+  legged::TerrainHeightOptions height = filterHeightDefaults();
   double foothold_sigma_m = 0.02;       ///< per contact sample, each axis [m], > 0
   double touchdown_sigma_m = 0.01;      ///< kinematic noise of a new foothold [m], > 0
   double slip_density = 0.005;          ///< random walk of a stance foothold [m/sqrt(s)], >= 0

@@ -31,6 +31,14 @@ struct TerrainHeightOptions {
   /// separate them; a robust loss would let a biased kinematic chain drift away) [m], >= 0
   double same_spot_m = 0.05;
   double max_age_s = 30.0;       ///< ignore footholds older than this [s], > 0
+  /// Relate a foothold only to earlier footholds of the same foot. Across feet (a hind foot
+  /// landing where a front foot stood) the earlier foothold has usually left a fixed-lag window
+  /// or a filter's state and comes in as a fixed prior: an attitude error δθ then reads as a
+  /// height step L δθ (L the feet's separation) once per gait cycle, which the estimator can only
+  /// absorb by moving the base's free height, and the height climbs while walking. Measured on
+  /// 90 s walks (docs/terrain.md, "Known limits"): MuJoCo ATE 0.32 -> 0.17 m, pitch RMSE 1.34 ->
+  /// 0.47 deg; trotting in place (each foot on its own spot) unchanged.
+  bool same_foot_only = true;
   /// Throws InputError(kBadOption) naming the field.
   void validate() const;
   /// sigma_h^2 without the old foothold's own variance [m^2].
@@ -57,12 +65,17 @@ class TerrainMap {
   /// Adds or updates (same id) a foothold.
   void put(const MapFoothold& f);
   /// The nearest foothold to p_w (horizontally) within radius, not newer than t_max and not
-  /// older than t_min, other than `exclude_id`; nullptr if none.
-  const MapFoothold* nearest(const Vec3& p_w, double radius_m, double t_min, double t_max, long long exclude_id) const;
+  /// older than t_min, other than `exclude_id`, of leg `leg` only when leg >= 0; nullptr if none.
+  const MapFoothold* nearest(const Vec3& p_w, double radius_m, double t_min, double t_max, long long exclude_id,
+                             int leg = -1) const;
+  /// The candidate filter of TerrainHeightOptions::same_foot_only for a foothold of `leg`: that
+  /// leg, or -1 (every leg).
+  static int legFilter(const TerrainHeightOptions& h, int leg) { return h.same_foot_only ? leg : -1; }
   /// The earliest foothold within radius of p_w (horizontally), with the same time window and
   /// exclusion, among those that may be a reference: a spot's first foothold (its reference
   /// height); nullptr if none.
-  const MapFoothold* earliest(const Vec3& p_w, double radius_m, double t_min, double t_max, long long exclude_id) const;
+  const MapFoothold* earliest(const Vec3& p_w, double radius_m, double t_min, double t_max, long long exclude_id,
+                              int leg = -1) const;
   std::size_t size() const { return count_; }
 
  private:
