@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "run_command.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -35,16 +37,7 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return out;
 }
 
-std::string run(const std::string& cmd, int& code) {
-  std::string out;
-  FILE* pipe = ::popen((cmd + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) return out;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
-  const int status = ::pclose(pipe);
-  code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return out;
-}
+std::string run(const std::string& cmd, int& code) { return proprio::test::runCommand(cmd, code); }
 
 TEST(SimulateCli, ScenariosEnginesAndBadArgumentsLikeEveryCommand) {
   const std::string cli(PROPRIO_CLI);

@@ -22,22 +22,15 @@
 #include "proprio/datasets/io.hpp"
 #include "proprio/datasets/outputs.hpp"
 
+#include "run_command.hpp"
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 namespace data = proprio::data;
 
 namespace {
 
-std::string run(const std::string& cmd, int& code) {
-  std::string out;
-  FILE* pipe = ::popen((cmd + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) return out;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
-  const int status = ::pclose(pipe);
-  code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return out;
-}
+std::string run(const std::string& cmd, int& code) { return proprio::test::runCommand(cmd, code); }
 
 struct Case {
   std::string engine, scenario;
