@@ -42,7 +42,7 @@ for engine in $engines; do
     data="$out/data/$case_name"
     run="$out/runs/$case_name"
     # Reuse a log only if it was simulated with this duration and seed.
-    if ! grep -q "duration_s: \"$duration\"" "$data/meta.yaml" 2>/dev/null || ! grep -q "seed: \"$seed\"" "$data/meta.yaml" 2>/dev/null; then
+    if ! grep -qE "\"?duration_s\"?: \"$duration\"" "$data/meta.yaml" 2>/dev/null || ! grep -qE "\"?seed\"?: \"$seed\"" "$data/meta.yaml" 2>/dev/null; then
       echo "simulating $case_name (${duration} s)" >&2
       quiet "$out/logs/$case_name.simulate.txt" "$proprio" simulate --engine "$engine" --scenario "$scenario" \
         --duration "$duration" --seed "$seed" --out "$data"
