@@ -76,7 +76,8 @@ tsan() {
   log "building the ThreadSanitizer targets ($JOBS jobs) into $TSAN_DIR"
   cmake --build "$TSAN_DIR" -j "$JOBS" --target proprio test_datasets test_cli
   cd "$TSAN_DIR"
-  TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1 second_deadlock_stack=1}" \
+  # tests/tsan.supp: OpenMP's libgomp (inside SuiteSparse) is not instrumented, see there.
+  TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1 second_deadlock_stack=1 suppressions=$here/tests/tsan.supp}" \
     ctest --output-on-failure -j "$JOBS" -R "$TSAN_TESTS"
 }
 
