@@ -1,6 +1,8 @@
 // Helpers shared by the dataset reader/writer and the output files (private to proprio::datasets).
 #pragma once
 
+#include <time.h>
+
 #include <array>
 #include <filesystem>
 #include <optional>
@@ -107,5 +109,12 @@ class AtomicFileWriter {
   std::filesystem::path tmp_;
   int fd_ = -1;
 };
+
+/// CPU time of the calling thread [s] (precise, unlike getrusage's per-thread times).
+inline double threadCpuSeconds() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 }  // namespace proprio::data::detail

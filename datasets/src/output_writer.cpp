@@ -22,12 +22,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/// CPU time of the calling thread [s] (precise, unlike getrusage's per-thread times).
-double threadCpuSeconds() {
-  timespec ts{};
-  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
+using detail::threadCpuSeconds;
 
 constexpr std::size_t kNoPiece = std::numeric_limits<std::size_t>::max();
 
