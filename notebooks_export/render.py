@@ -86,18 +86,21 @@ def read_csv(path, text_columns=()):
 
 
 def read_meta(dataset_dir):
-    """terrain, segments [(t_begin, t_end, label)] and R_b_imu from meta.yaml."""
+    """terrain, segments [(t_begin, t_end, label)], the simulator's ground stiffness where meta.yaml
+    gives it (stiffness [(t_begin, t_end, secant_stiffness_npm)]) and R_b_imu from meta.yaml."""
     path = os.path.join(dataset_dir, "meta.yaml")
     if not os.path.isfile(path):
         raise BadInput(f"{path}: file not found")
     text = open(path, encoding="utf-8").read()
-    meta = {"terrain": "rigid", "segments": [], "q_b_imu": [1.0, 0.0, 0.0, 0.0]}
+    meta = {"terrain": "rigid", "segments": [], "stiffness": [], "q_b_imu": [1.0, 0.0, 0.0, 0.0]}
     try:
         import yaml  # optional: Debian's python3-yaml
 
         y = yaml.safe_load(text) or {}
         meta["terrain"] = str(y.get("terrain", "rigid"))
         meta["segments"] = [(float(s["t_begin"]), float(s["t_end"]), str(s["label"])) for s in y.get("segments") or []]
+        meta["stiffness"] = [(float(s["t_begin"]), float(s["t_end"]), float(s["secant_stiffness_npm"]))
+                             for s in y.get("segments") or [] if "secant_stiffness_npm" in s]
         imu = y.get("imu") or {}
         if "rotation_wxyz" in imu:
             meta["q_b_imu"] = [float(v) for v in imu["rotation_wxyz"]]
@@ -111,6 +114,8 @@ def read_meta(dataset_dir):
             kv = {k.strip(): v.strip().strip("\"'") for k, v in kv.items()}
             if {"t_begin", "t_end", "label"} <= kv.keys():
                 meta["segments"].append((float(kv["t_begin"]), float(kv["t_end"]), kv["label"]))
+                if "secant_stiffness_npm" in kv:
+                    meta["stiffness"].append((float(kv["t_begin"]), float(kv["t_end"]), float(kv["secant_stiffness_npm"])))
         m = re.search(r"rotation_wxyz:\s*\[([^\]]*)\]", text)
         if m:
             meta["q_b_imu"] = [float(v) for v in m.group(1).split(",")]
@@ -536,6 +541,8 @@ def fig_terrain(run):
                 continue
             ax.semilogy(mid[sel], tr["secant_stiffness_npm"][sel], ".", ms=3, color=EST_COLORS[li % len(EST_COLORS)],
                         label=name)
+        for i, (a, b, k) in enumerate(run.meta.get("stiffness", [])):
+            ax.plot([a, b], [k, k], "--", color="0.2", lw=1.0, label="simulator (secant at the mean load)" if i == 0 else None)
         ax.set_ylabel("secant stiffness [N/m]")
         ax.set_title(e.name, fontsize=9, loc="left")
         ax.legend(loc="upper right", fontsize=7, ncol=4)
