@@ -37,7 +37,8 @@ inline data::Dataset fixtureDataset() {
   ds.robot = std::make_shared<const RobotModel>(loadShippedRobot("hyq"));
   ds.meta.robot = "hyq";
   ds.meta.terrain = "mixed";
-  ds.meta.segments = {{0.0, 4.0, "rigid"}, {4.0, kFixtureDuration + 1.0, "soft"}};
+  ds.meta.segments = {{0.0, 4.0, "rigid", "rigid", "kelvin_voigt", {{"secant_stiffness_npm", 2e5}}},
+                      {4.0, kFixtureDuration + 1.0, "soft", "foam", "kelvin_voigt", {{"secant_stiffness_npm", 6e3}}}};
   ds.meta.description = "eval renderer test fixture";
   const int nj = ds.robot->numJoints();
   const int n = static_cast<int>(kFixtureDuration * 1000.0) + 1;

@@ -99,8 +99,9 @@ TEST(Render, EveryFigureIsDrawnWithTheExpectedSeries) {
     EXPECT_EQ(ax["series"], 2);
     EXPECT_EQ(ax["bands"], 1);
   }
-  // Terrain: the smoother's stances, one series per foot.
-  EXPECT_EQ((*findFigure(manifest, "terrain_run"))["axes"][0]["series"], 4);
+  // Terrain: the smoother's stances, one series per foot, and the simulator's stiffness of each
+  // of the two segments.
+  EXPECT_EQ((*findFigure(manifest, "terrain_run"))["axes"][0]["series"], 4 + 2);
   // Drift bars: one bar group per estimator.
   for (const auto& ax : (*findFigure(manifest, "drift_bars"))["axes"]) EXPECT_EQ(ax["bar_groups"], 2);
 
