@@ -43,6 +43,7 @@ TerrainKalmanFilter::TerrainKalmanFilter(int num_legs, const TerrainKfOptions& o
       col_(Eigen::VectorXd::Zero(n_)),
       active_(static_cast<std::size_t>(num_legs), false),
       t_td_(static_cast<std::size_t>(num_legs), 0.0),
+      p_base_td_(static_cast<std::size_t>(num_legs), Vec3::Zero()),
       id_(static_cast<std::size_t>(num_legs), -1) {
   reset(Vec3::Zero(), Vec3::Zero());
 }
@@ -165,10 +166,11 @@ void TerrainKalmanFilter::touchdown(int leg, double t, const Vec3& c_w, double f
   const auto& h = o_.height;
   if (!h.enabled) return;
   const Vec3 f = x_.segment<3>(b);
-  const int leg_only = legged::TerrainMap::legFilter(h, leg);
-  const legged::MapFoothold* ref = map.earliest(f, h.same_spot_m, t - h.max_age_s, t, id, leg_only);
+  p_base_td_[l] = x_.head<3>();
+  const legged::FootholdEligibility eligible{leg, p_base_td_[l], h.cross_foot_max_travel_m};
+  const legged::MapFoothold* ref = map.earliest(f, h.same_spot_m, t - h.max_age_s, t, id, eligible);
   const bool same_spot = ref != nullptr;
-  if (!same_spot) ref = map.nearest(f, h.radius_m, t - h.max_age_s, t, id, leg_only);
+  if (!same_spot) ref = map.nearest(f, h.radius_m, t - h.max_age_s, t, id, eligible);
   if (ref == nullptr) return;
   const double dist = (ref->p_w.head<2>() - f.head<2>()).norm();
   const double var = h.variance(dist) + ref->var_z;
@@ -214,7 +216,7 @@ void TerrainKalmanFilter::liftoff(int leg, legged::TerrainMap& map, bool referen
   const auto l = static_cast<std::size_t>(leg);
   if (!active_[l]) return;
   const int b = legIndex(leg);
-  map.put({Vec3(x_.segment<3>(b)), P_(b + 2, b + 2), t_td_[l], leg, id_[l], reference});
+  map.put({Vec3(x_.segment<3>(b)), P_(b + 2, b + 2), t_td_[l], leg, id_[l], reference, p_base_td_[l]});
   zeroLeg(leg);
   active_[l] = false;
 }

@@ -421,6 +421,7 @@ void FactorGraphSmoother::openStance(int leg, const NavBiasState& est, double fo
   st->leg = leg;
   st->leg_stance_index = leg_stances_[l]++;
   st->t_touchdown = t;
+  st->p_base_w = est.p_w_b;
   st->t_last = t;
   st->R_w_foot_td = est.R_w_b * kin_.footRotation(leg);
   st->sinkage = std::make_shared<factors::StanceSinkage>(o.compliance, 1.0 / o.sample_rate_hz);
@@ -495,6 +496,7 @@ void FactorGraphSmoother::addHeightLink(Stance& s) {
   const auto& h = options_.terrain.height;
   const Vec3 f(s.block[0], s.block[1], s.block[2]);
   const double same2 = h.same_spot_m * h.same_spot_m;
+  const legged::FootholdEligibility eligible{s.leg, s.p_base_w, h.cross_foot_max_travel_m};
   Stance* spot = nullptr;     // the earliest in-window foothold at the same spot
   Stance* nearest = nullptr;  // the nearest in-window foothold within the radius
   double nearest_d2 = h.radius_m * h.radius_m;
@@ -502,7 +504,7 @@ void FactorGraphSmoother::addHeightLink(Stance& s) {
     if (o.get() == &s || o->block == nullptr || o->retired || o->t_touchdown >= s.t_touchdown) continue;
     if (o->t_touchdown < s.t_touchdown - h.max_age_s) continue;
     if (o->contact_samples < kMinLinkSamples) continue;  // a touchdown bounce, not a foothold
-    if (h.same_foot_only && o->leg != s.leg) continue;
+    if (!eligible(o->leg, o->p_base_w)) continue;
     const double d2 = (Eigen::Map<const Eigen::Vector2d>(o->block) - f.head<2>()).squaredNorm();
     if (d2 < same2 && o->leg_stance_index >= kWarmupStances && (spot == nullptr || o->t_touchdown < spot->t_touchdown))
       spot = o.get();
@@ -512,9 +514,9 @@ void FactorGraphSmoother::addHeightLink(Stance& s) {
     }
   }
   // From the map: the spot's reference (same spot), else the nearest within the radius.
-  const int leg_only = legged::TerrainMap::legFilter(h, s.leg);
-  const legged::MapFoothold* m = map_.earliest(f, h.same_spot_m, s.t_touchdown - h.max_age_s, s.t_touchdown, s.id, leg_only);
-  if (m == nullptr) m = map_.nearest(f, h.radius_m, s.t_touchdown - h.max_age_s, s.t_touchdown, s.id, leg_only);
+
+  const legged::MapFoothold* m = map_.earliest(f, h.same_spot_m, s.t_touchdown - h.max_age_s, s.t_touchdown, s.id, eligible);
+  if (m == nullptr) m = map_.nearest(f, h.radius_m, s.t_touchdown - h.max_age_s, s.t_touchdown, s.id, eligible);
   const double dm2 = m != nullptr ? (m->p_w.head<2>() - f.head<2>()).squaredNorm() : 1e300;
   const bool batch = options_.mode == Mode::kBatch;
   if (spot != nullptr) {
@@ -629,7 +631,7 @@ void FactorGraphSmoother::retireStances() {
       st->retired = true;
       if (st->contact_samples >= kMinLinkSamples)
         map_.put({Vec3(r.x[0], r.x[1], r.x[2]), st->var_fz, st->t_touchdown, st->leg, st->id,
-                  st->leg_stance_index >= kWarmupStances});
+                  st->leg_stance_index >= kWarmupStances, st->p_base_w});
       if (last_stance_[static_cast<std::size_t>(st->leg)] == st->id)
         last_value_[static_cast<std::size_t>(st->leg)] = st->value;
       if (options_.mode == Mode::kFixedLag) {

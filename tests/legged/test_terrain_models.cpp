@@ -69,23 +69,25 @@ TEST(TerrainMap, NearestAndEarliestWithinRadiusAndTime) {
   map.put({Vec3(5.0, 0.0, 0.0), 1e-4, 4.0, 1, 4});            // capacity 3: the oldest slot goes
   EXPECT_EQ(map.size(), 3u);
   EXPECT_EQ(map.earliest(q, 0.1, 0.0, 10.0, -1)->id, 2);
-  // One foot's footholds only: leg 1's foothold at the query point hides leg 0's unless the
-  // search is for leg 0.
+  // Eligibility: another foot's foothold only if the base moved less than the bound since.
   TerrainMap two(4);
-  two.put({Vec3(0.0, 0.0, 0.10), 1e-4, 1.0, 0, 1});
-  two.put({Vec3(0.03, 0.0, 0.30), 1e-4, 2.0, 1, 2});
+  two.put({Vec3(0.0, 0.0, 0.10), 1e-4, 1.0, 0, 1, true, Vec3(0.0, 0.0, 0.6)});
+  two.put({Vec3(0.03, 0.0, 0.30), 1e-4, 2.0, 1, 2, true, Vec3(0.1, 0.0, 0.6)});
   ASSERT_NE(two.nearest(q, 0.1, 0.0, 10.0, -1), nullptr);
-  EXPECT_EQ(two.nearest(q, 0.1, 0.0, 10.0, -1)->id, 2);
-  ASSERT_NE(two.nearest(q, 0.1, 0.0, 10.0, -1, 0), nullptr);
-  EXPECT_EQ(two.nearest(q, 0.1, 0.0, 10.0, -1, 0)->id, 1);
-  ASSERT_NE(two.earliest(q, 0.1, 0.0, 10.0, -1, 1), nullptr);
-  EXPECT_EQ(two.earliest(q, 0.1, 0.0, 10.0, -1, 1)->id, 2);
-  EXPECT_EQ(two.nearest(q, 0.1, 0.0, 10.0, -1, 2), nullptr);
+  EXPECT_EQ(two.nearest(q, 0.1, 0.0, 10.0, -1)->id, 2);  // everything eligible by default
+  // A foot of leg 0 with the base at x = 0.8: leg 1's foothold (base then at 0.1) is 0.7 m of
+  // travel away, beyond 0.3 m; leg 0's own is always eligible.
+  const FootholdEligibility walked{0, Vec3(0.8, 0.0, 0.6), 0.3};
+  ASSERT_NE(two.nearest(q, 0.1, 0.0, 10.0, -1, walked), nullptr);
+  EXPECT_EQ(two.nearest(q, 0.1, 0.0, 10.0, -1, walked)->id, 1);
+  // Leg 2 in place (base at x = 0.05): both are eligible, leg 1's is the nearer; after 0.7 m of
+  // travel neither is.
+  const FootholdEligibility in_place{2, Vec3(0.05, 0.0, 0.6), 0.3};
+  ASSERT_NE(two.nearest(q, 0.1, 0.0, 10.0, -1, in_place), nullptr);
+  EXPECT_EQ(two.nearest(q, 0.1, 0.0, 10.0, -1, in_place)->id, 2);
+  EXPECT_EQ(two.earliest(q, 0.1, 0.0, 10.0, -1, FootholdEligibility{2, Vec3(0.8, 0.0, 0.6), 0.3}), nullptr);
   TerrainHeightOptions h;
-  EXPECT_TRUE(h.same_foot_only);
-  EXPECT_EQ(TerrainMap::legFilter(h, 3), 3);
-  h.same_foot_only = false;
-  EXPECT_EQ(TerrainMap::legFilter(h, 3), -1);
+  EXPECT_DOUBLE_EQ(h.cross_foot_max_travel_m, 0.3);
   EXPECT_NEAR(h.variance(0.0), h.sigma0_m * h.sigma0_m, 1e-18);
   EXPECT_NEAR(h.variance(0.2), h.sigma0_m * h.sigma0_m + std::pow(h.slope_per_m * 0.2, 2), 1e-18);
   h.radius_m = 0.0;

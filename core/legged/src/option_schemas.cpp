@@ -53,8 +53,8 @@ std::vector<config::OptionEntry> terrainSchema(bool& enabled, ComplianceOptions&
                        field("loss_scale", &height.loss_scale, "[sigma] Cauchy scale (steps win over the prior)"),
                        field("same_spot_m", &height.same_spot_m, "[m] closer footholds are the same spot: no robust loss"),
                        field("max_age_s", &height.max_age_s, "[s] older footholds are ignored"),
-                       field("same_foot_only", &height.same_foot_only,
-                             "relate a foothold only to the same foot's earlier ones (docs/terrain.md)")})};
+                       field("cross_foot_max_travel_m", &height.cross_foot_max_travel_m,
+                             "[m] another foot's foothold is eligible only if the base moved less than this since (docs/terrain.md)")})};
   for (auto& e : extra) out.push_back(std::move(e));
   return out;
 }

@@ -15,6 +15,7 @@ void TerrainHeightOptions::validate() const {
   if (!(std::isfinite(loss_scale) && loss_scale > 0.0)) bad("loss_scale must be > 0");
   if (!(std::isfinite(max_age_s) && max_age_s > 0.0)) bad("max_age_s must be > 0 [s]");
   if (!(std::isfinite(same_spot_m) && same_spot_m >= 0.0)) bad("same_spot_m must be >= 0 [m]");
+  if (!(cross_foot_max_travel_m >= 0.0)) bad("cross_foot_max_travel_m must be >= 0 [m]");
 }
 
 TerrainMap::TerrainMap(std::size_t capacity) : ring_(capacity == 0 ? 1 : capacity) {}
@@ -36,12 +37,12 @@ void TerrainMap::put(const MapFoothold& f) {
 }
 
 const MapFoothold* TerrainMap::nearest(const Vec3& p_w, double radius_m, double t_min, double t_max,
-                                       long long exclude_id, int leg) const {
+                                       long long exclude_id, const FootholdEligibility& eligible) const {
   const MapFoothold* best = nullptr;
   double best_d2 = radius_m * radius_m;
   for (std::size_t i = 0; i < count_; ++i) {
     const MapFoothold& f = ring_[i];
-    if (f.id == exclude_id || f.t > t_max || f.t < t_min || (leg >= 0 && f.leg != leg)) continue;
+    if (f.id == exclude_id || f.t > t_max || f.t < t_min || !eligible(f.leg, f.p_base_w)) continue;
     const double d2 = (f.p_w.head<2>() - p_w.head<2>()).squaredNorm();
     if (d2 <= best_d2) {
       best_d2 = d2;
@@ -52,12 +53,12 @@ const MapFoothold* TerrainMap::nearest(const Vec3& p_w, double radius_m, double 
 }
 
 const MapFoothold* TerrainMap::earliest(const Vec3& p_w, double radius_m, double t_min, double t_max,
-                                        long long exclude_id, int leg) const {
+                                        long long exclude_id, const FootholdEligibility& eligible) const {
   const MapFoothold* best = nullptr;
   const double r2 = radius_m * radius_m;
   for (std::size_t i = 0; i < count_; ++i) {
     const MapFoothold& f = ring_[i];
-    if (f.id == exclude_id || f.t > t_max || f.t < t_min || !f.reference || (leg >= 0 && f.leg != leg)) continue;
+    if (f.id == exclude_id || f.t > t_max || f.t < t_min || !f.reference || !eligible(f.leg, f.p_base_w)) continue;
     if ((f.p_w.head<2>() - p_w.head<2>()).squaredNorm() > r2) continue;
     if (best == nullptr || f.t < best->t) best = &f;
   }

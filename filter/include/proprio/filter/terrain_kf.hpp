@@ -35,10 +35,10 @@ namespace proprio::filter {
 
 /// The filter's height continuity relates a foothold to any foot's earlier ones: in the filter
 /// a walk's only height references are the footholds the other feet left (on a 90 s walk, same
-/// foot only drifted -12.5 m against -2.2 m over 300 s with every foot; docs/terrain.md).
+/// foot only drifted -12.5 m against -0.78 m with every foot; docs/terrain.md).
 inline legged::TerrainHeightOptions filterHeightDefaults() {
   legged::TerrainHeightOptions h;
-  h.same_foot_only = false;
+  h.cross_foot_max_travel_m = 1e6;
   return h;
 }
 
@@ -112,6 +112,7 @@ class TerrainKalmanFilter {
   Eigen::VectorXd col_;  ///< n
   std::vector<bool> active_;
   std::vector<double> t_td_;
+  std::vector<Vec3> p_base_td_;  ///< the base position at each leg's touchdown (the map's eligibility)
   std::vector<long long> id_;
   long long height_priors_ = 0, height_rejected_ = 0;
 };

@@ -31,14 +31,15 @@ struct TerrainHeightOptions {
   /// separate them; a robust loss would let a biased kinematic chain drift away) [m], >= 0
   double same_spot_m = 0.05;
   double max_age_s = 30.0;       ///< ignore footholds older than this [s], > 0
-  /// Relate a foothold only to earlier footholds of the same foot. Across feet (a hind foot
-  /// landing where a front foot stood) the earlier foothold has usually left a fixed-lag window
-  /// or a filter's state and comes in as a fixed prior: an attitude error δθ then reads as a
-  /// height step L δθ (L the feet's separation) once per gait cycle, which the estimator can only
-  /// absorb by moving the base's free height, and the height climbs while walking. Measured on
-  /// 90 s walks (docs/terrain.md, "Known limits"): MuJoCo ATE 0.32 -> 0.17 m, pitch RMSE 1.34 ->
-  /// 0.47 deg; trotting in place (each foot on its own spot) unchanged.
-  bool same_foot_only = true;
+  /// Relate a foothold to another foot's earlier foothold only if the base has moved less than
+  /// this (horizontally) between the two touchdowns [m], >= 0; the same foot's are always
+  /// eligible. The attitude error δθ enters a cross-foot link as a height step (δθ x (r_A - r_B))_z,
+  /// r the feet's positions in the base frame. Trotting or turning in place the steps of the links
+  /// around a spot close a loop and sum to zero; walking straight the chain front -> hind never
+  /// closes, the older foothold has left a fixed-lag window and comes in as a fixed prior, and
+  /// the height climbs by L δθ (L the feet's separation, the base's travel between the two
+  /// touchdowns) per gait cycle. docs/terrain.md, "whose footholds".
+  double cross_foot_max_travel_m = 0.3;
   /// Throws InputError(kBadOption) naming the field.
   void validate() const;
   /// sigma_h^2 without the old foothold's own variance [m^2].
@@ -56,6 +57,19 @@ struct MapFoothold {
   /// May be a spot's reference height (earliest()): false for footholds estimated while the
   /// estimator was still learning the ground's compliance.
   bool reference = true;
+  Vec3 p_base_w = Vec3::Zero();  ///< the base position at touchdown [m] (cross-foot eligibility)
+};
+
+/// Which earlier footholds may anchor a new one of `leg`, with the base at `p_base_w`
+/// (TerrainHeightOptions::cross_foot_max_travel_m): every foothold when leg < 0.
+struct FootholdEligibility {
+  int leg = -1;
+  Vec3 p_base_w = Vec3::Zero();
+  double cross_foot_max_travel_m = 0.0;
+  bool operator()(int other_leg, const Vec3& other_p_base_w) const {
+    return leg < 0 || other_leg == leg ||
+           (other_p_base_w - p_base_w).head<2>().squaredNorm() <= cross_foot_max_travel_m * cross_foot_max_travel_m;
+  }
 };
 
 class TerrainMap {
@@ -65,17 +79,14 @@ class TerrainMap {
   /// Adds or updates (same id) a foothold.
   void put(const MapFoothold& f);
   /// The nearest foothold to p_w (horizontally) within radius, not newer than t_max and not
-  /// older than t_min, other than `exclude_id`, of leg `leg` only when leg >= 0; nullptr if none.
+  /// older than t_min, other than `exclude_id`, among the eligible ones; nullptr if none.
   const MapFoothold* nearest(const Vec3& p_w, double radius_m, double t_min, double t_max, long long exclude_id,
-                             int leg = -1) const;
-  /// The candidate filter of TerrainHeightOptions::same_foot_only for a foothold of `leg`: that
-  /// leg, or -1 (every leg).
-  static int legFilter(const TerrainHeightOptions& h, int leg) { return h.same_foot_only ? leg : -1; }
+                             const FootholdEligibility& eligible = {}) const;
   /// The earliest foothold within radius of p_w (horizontally), with the same time window and
   /// exclusion, among those that may be a reference: a spot's first foothold (its reference
   /// height); nullptr if none.
   const MapFoothold* earliest(const Vec3& p_w, double radius_m, double t_min, double t_max, long long exclude_id,
-                              int leg = -1) const;
+                              const FootholdEligibility& eligible = {}) const;
   std::size_t size() const { return count_; }
 
  private:
