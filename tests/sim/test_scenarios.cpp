@@ -12,30 +12,19 @@
 #include "proprio/core/error.hpp"
 #include "proprio/datasets/io.hpp"
 #include "sim_metrics.hpp"
+#include "sim_test_utils.hpp"
 
 namespace proprio::sim {
 namespace {
 
-const char* name(Engine e) { return e == Engine::kHome ? "home" : "mujoco"; }
+using test::name;
+using test::scenarioLog;
 
 // In-place scenarios 20 s; walking ones 80 s (>= 20 m at 0.3 m/s after the ramp).
 double durationOf(const std::string& scenario) { return scenario.rfind("walk", 0) == 0 || scenario == "platform" || scenario == "slope" || scenario == "low_friction" ? 80.0 : 20.0; }
 
 const SimResult& run(Engine engine, const std::string& scenario, double duration = 0.0) {
-  static std::map<std::tuple<int, std::string, double>, SimResult> cache;
-  if (duration == 0.0) duration = durationOf(scenario);
-  const auto key = std::make_tuple(static_cast<int>(engine), scenario, duration);
-  auto it = cache.find(key);
-  if (it == cache.end()) {
-    SimOptions o;
-    o.engine = engine;
-    o.scenario = scenario;
-    o.duration_s = duration;
-    o.seed = 7;
-    o.sensor_noise = false;
-    it = cache.emplace(key, simulate(o)).first;
-  }
-  return it->second;
+  return scenarioLog(engine, scenario, duration == 0.0 ? durationOf(scenario) : duration, false);
 }
 
 // ---------------------------------------------------------------------------------------------

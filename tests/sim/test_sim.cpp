@@ -17,9 +17,12 @@
 #include "proprio/datasets/io.hpp"
 #include "proprio/legged/contact.hpp"
 #include "sim_metrics.hpp"
+#include "sim_test_utils.hpp"
 
 namespace proprio::sim {
 namespace {
+
+using test::expectSeedDeterminism;
 
 constexpr double kSettleEnd = 3.0;  // ignore the first seconds (settling, first steps) [s]
 
@@ -324,37 +327,8 @@ INSTANTIATE_TEST_SUITE_P(Terrains, SimConsistency, ::testing::Values(Terrain::kR
 // ---------------------------------------------------------------------------------------------
 // Determinism, noise, every motion and terrain, options.
 // ---------------------------------------------------------------------------------------------
-std::string readAll(const std::filesystem::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
 TEST(SimDeterminism, SameSeedByteIdenticalFilesDifferentSeedDifferentNoise) {
-  SimOptions o = defaultMotion(Terrain::kSoft, 4.0, true);
-  const auto base = std::filesystem::temp_directory_path() / ("proprio_test_sim_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(base);
-  const SimResult a = simulate(o);
-  const SimResult b = simulate(o);
-  o.seed = 8;
-  const SimResult c = simulate(o);
-  data::writeDataset(a.dataset, base / "a");
-  data::writeDataset(b.dataset, base / "b");
-  data::writeDataset(c.dataset, base / "c");
-  for (const char* f : {"meta.yaml", "imu.csv", "joints.csv", "groundtruth.csv", "contacts.csv"}) {
-    const std::string fa = readAll(base / "a" / f), fb = readAll(base / "b" / f), fc = readAll(base / "c" / f);
-    EXPECT_FALSE(fa.empty()) << f;
-    EXPECT_EQ(fa, fb) << f;
-    // contacts.csv holds only truth, which the sensor noise does not touch.
-    if (std::string(f) == "contacts.csv")
-      EXPECT_EQ(fa, fc) << f;
-    else
-      EXPECT_NE(fa, fc) << f;
-  }
-  std::filesystem::remove_all(base);
-  // The sensor noise does not feed back into the physics.
-  ASSERT_EQ(a.truth.p_w_b.size(), c.truth.p_w_b.size());
-  EXPECT_EQ(a.truth.p_w_b.back(), c.truth.p_w_b.back());
-  EXPECT_NE(a.dataset.imu.acc.back(), c.dataset.imu.acc.back());
+  expectSeedDeterminism(defaultMotion(Terrain::kSoft, 4.0, true), 8, "sim");
 }
 
 TEST(SimDeterminism, NoiseStatisticsMatchTheGrade) {

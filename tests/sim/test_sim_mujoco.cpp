@@ -21,9 +21,14 @@
 #include "proprio/core/leg_kinematics.hpp"
 #include "proprio/datasets/io.hpp"
 #include "sim_metrics.hpp"
+#include "sim_test_utils.hpp"
 
 namespace proprio::sim {
 namespace {
+
+using test::expectSeedDeterminism;
+using test::name;
+using test::scenarioLog;
 
 constexpr double kSettleEnd = 3.0;  // ignore the first seconds (settling, first steps) [s]
 
@@ -34,22 +39,8 @@ double median(std::vector<double> v) {
 
 // Simulated once per binary: scenario runs of either engine (seed 7).
 const SimResult& run(Engine engine, const std::string& scenario, double duration, bool noise) {
-  static std::map<std::tuple<int, std::string, double, bool>, SimResult> cache;
-  const auto key = std::make_tuple(static_cast<int>(engine), scenario, duration, noise);
-  auto it = cache.find(key);
-  if (it == cache.end()) {
-    SimOptions o;
-    o.engine = engine;
-    o.scenario = scenario;
-    o.duration_s = duration;
-    o.seed = 7;
-    o.sensor_noise = noise;
-    it = cache.emplace(key, simulate(o)).first;
-  }
-  return it->second;
+  return scenarioLog(engine, scenario, duration, noise);
 }
-
-const char* name(Engine e) { return e == Engine::kHome ? "home" : "mujoco"; }
 
 // ---------------------------------------------------------------------------------------------
 // The model: MuJoCo's kinematics and bias forces of the generated MJCF are core's, for every
@@ -403,38 +394,13 @@ INSTANTIATE_TEST_SUITE_P(Grounds, MujocoConsistency, ::testing::Values("rigid", 
 // ---------------------------------------------------------------------------------------------
 // Determinism: the same seed gives byte-identical files; the seed only moves the noise.
 // ---------------------------------------------------------------------------------------------
-std::string readAll(const std::filesystem::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
 TEST(MujocoDeterminism, SameSeedByteIdenticalFilesDifferentSeedDifferentNoise) {
   SimOptions o;
   o.engine = Engine::kMujoco;
   o.scenario = "foam_slow";
   o.duration_s = 3.0;
   o.seed = 11;
-  const auto base = std::filesystem::temp_directory_path() / ("proprio_test_mj_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(base);
-  const SimResult a = simulate(o), b = simulate(o);
-  o.seed = 12;
-  const SimResult c = simulate(o);
-  data::writeDataset(a.dataset, base / "a");
-  data::writeDataset(b.dataset, base / "b");
-  data::writeDataset(c.dataset, base / "c");
-  for (const char* f : {"meta.yaml", "imu.csv", "joints.csv", "groundtruth.csv", "contacts.csv"}) {
-    const std::string fa = readAll(base / "a" / f), fb = readAll(base / "b" / f), fc = readAll(base / "c" / f);
-    EXPECT_FALSE(fa.empty()) << f;
-    EXPECT_EQ(fa, fb) << f;
-    if (std::string(f) == "contacts.csv")
-      EXPECT_EQ(fa, fc) << f;
-    else
-      EXPECT_NE(fa, fc) << f;
-  }
-  // The dataset reads back and validates.
-  EXPECT_TRUE(data::validateDataset(base / "a").empty());
-  std::filesystem::remove_all(base);
-  EXPECT_EQ(a.truth.p_w_b.back(), c.truth.p_w_b.back());
+  expectSeedDeterminism(o, 12, "mj");
 }
 
 }  // namespace
