@@ -11,6 +11,16 @@ using factors::kStateSize;
 using factors::NavBiasState;
 
 namespace {
+
+/// The state part of an estimate at time t.
+void putState(legged::LeggedEstimate& e, double t, const NavBiasState& x) {
+  e.t = t;
+  e.R_w_b = x.R_w_b;
+  e.p_w_b = x.p_w_b;
+  e.v_w_b = x.v_w_b;
+  e.gyro_bias = x.b_g;
+  e.acc_bias = x.b_a;
+}
 factors::PreintegrationOptions makePreOptions(const SmootherOptions& o, const ImuExtrinsics& mount) {
   factors::PreintegrationOptions p;
   p.noise = o.imu;
@@ -263,12 +273,7 @@ bool FactorGraphSmoother::update(const legged::LeggedSample& in) {
   contactStage(in, est);
   if (options_.terrain.enabled) terrainStage(in, est);  // also corrects the legs' velocities for the sinkage
   legSampleStage(est);
-  estimate_.t = in.t;
-  estimate_.R_w_b = est.R_w_b;
-  estimate_.p_w_b = est.p_w_b;
-  estimate_.v_w_b = est.v_w_b;
-  estimate_.gyro_bias = est.b_g;
-  estimate_.acc_bias = est.b_a;
+  putState(estimate_, in.t, est);
   estimate_.var_theta = newest_var_[0];
   estimate_.var_p = newest_var_[1];
   estimate_.var_v = newest_var_[2];
@@ -305,12 +310,7 @@ void FactorGraphSmoother::writeBatchOutputs(legged::EstimateSink& sink) {
   e.legs = legs;
   const auto put = [&](std::size_t s, const NavBiasState& x) {
     const BatchSample& b = batch_samples_[s];
-    e.t = b.t;
-    e.R_w_b = x.R_w_b;
-    e.p_w_b = x.p_w_b;
-    e.v_w_b = x.v_w_b;
-    e.gyro_bias = x.b_g;
-    e.acc_bias = x.b_a;
+    putState(e, b.t, x);
     e.legodom_v_b = b.legodom_v_b;
     e.legodom_v_w = x.R_w_b * b.legodom_v_b;
     e.n_stance = b.n_stance;
