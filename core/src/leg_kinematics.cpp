@@ -165,6 +165,15 @@ void legBiasTorquesFromKinematics(const Leg& leg, const LegWorkspace& fk, const 
              omega.data(), domega.data(), acc.data(), force.data(), moment.data(), h_out, nullptr, nullptr);
 }
 
+void legInverseDynamicsFromKinematics(const Leg& leg, const LegWorkspace& fk, const LegVectorRef& qd_leg,
+                                      const LegVectorRef& qdd_leg, const BaseMotion& base,
+                                      Eigen::Ref<Eigen::VectorXd> h_out) {
+  assert(qd_leg.size() == leg.dof && qdd_leg.size() == leg.dof && h_out.size() == leg.dof);
+  std::array<Vec3, kMaxLegDof> omega, domega, acc, force, moment;
+  rneaPasses(leg, fk.R_prev_i.data(), fk.R_b_i[static_cast<std::size_t>(leg.dof - 1)], qd_leg, &qdd_leg, base,
+             omega.data(), domega.data(), acc.data(), force.data(), moment.data(), h_out, nullptr, nullptr);
+}
+
 namespace {
 
 using V = Lane2Vec3;
@@ -367,10 +376,16 @@ void leg3PairForwardKinematics(const Leg3PairConstants& legs, const Vec3& q_a, c
   for (std::size_t i = 0; i < 3; ++i) fk.J_b_foot[i] = cross(fk.axis_b[i], fk.p_b_foot - fk.p_b[i]);
 }
 
-void leg3PairBiasTorques(const Leg3PairConstants& legs, const Leg3PairKinematics& fk, const Vec3& qd_a,
-                         const Vec3& qd_b, const Vec3& omega_b, const Vec3& g_b, Vec3& h_a, Vec3& h_b) {
+namespace {
+
+// The pair recursion of leg3PairBiasTorques (kFull = false: qdd = 0, base {omega_b, 0, -g_b}, in
+// the operation order that the paper's filter has always used) and of leg3PairInverseDynamics
+// (kFull = true: joint accelerations and the base's angular and proper acceleration).
+template <bool kFull>
+void leg3PairRnea(const Leg3PairConstants& legs, const Leg3PairKinematics& fk, const Vec3& qd_a, const Vec3& qd_b,
+                  const Vec3* qdd_a, const Vec3* qdd_b, const Vec3& omega_b, const Vec3& domega_b,
+                  const Vec3& f_b, Vec3& h_a, Vec3& h_b) {
   std::array<V, 3> f, n;
-  // Link 0: the base has omega_b, no angular acceleration and proper acceleration -g_b.
   V w, dw, acc;
   {
     const M& R = fk.R_prev[0];
@@ -378,8 +393,15 @@ void leg3PairBiasTorques(const Leg3PairConstants& legs, const Leg3PairKinematics
     const V w_p = mulT(R, W);
     const V w_rel = Lane2(qd_a[0], qd_b[0]) * legs.axis[0];
     w = w_p + w_rel;
-    dw = cross(w_p, w_rel);
-    acc = mulT(R, cross(W, cross(W, legs.t[0])) - broadcast(g_b));
+    if constexpr (kFull) {
+      const V dW = broadcast(domega_b);
+      dw = mulT(R, dW) + cross(w_p, w_rel) + Lane2((*qdd_a)[0], (*qdd_b)[0]) * legs.axis[0];
+      acc = mulT(R, broadcast(f_b) + cross(dW, legs.t[0]) + cross(W, cross(W, legs.t[0])));
+    } else {
+      // The base has omega_b, no angular acceleration and proper acceleration f_b = -g_b.
+      dw = cross(w_p, w_rel);
+      acc = mulT(R, cross(W, cross(W, legs.t[0])) + broadcast(f_b));
+    }
   }
   for (std::size_t i = 0;; ++i) {
     f[i] = legs.mass[i] * acc + cross(dw, legs.mc[i]) + cross(w, cross(w, legs.mc[i]));
@@ -391,7 +413,10 @@ void leg3PairBiasTorques(const Leg3PairConstants& legs, const Leg3PairKinematics
     const V w_p = mulT(R, w);
     const V w_rel = Lane2(qd_a[j], qd_b[j]) * legs.axis[i + 1];
     acc = mulT(R, acc + cross(dw, t) + cross(w, cross(w, t)));
-    dw = mulT(R, dw) + cross(w_p, w_rel);
+    if constexpr (kFull)
+      dw = mulT(R, dw) + cross(w_p, w_rel) + Lane2((*qdd_a)[j], (*qdd_b)[j]) * legs.axis[i + 1];
+    else
+      dw = mulT(R, dw) + cross(w_p, w_rel);
     w = w_p + w_rel;
   }
   V F = f[2];
@@ -408,6 +433,19 @@ void leg3PairBiasTorques(const Leg3PairConstants& legs, const Leg3PairKinematics
   }
   h_a = Vec3(h[0][0], h[1][0], h[2][0]);
   h_b = Vec3(h[0][1], h[1][1], h[2][1]);
+}
+
+}  // namespace
+
+void leg3PairBiasTorques(const Leg3PairConstants& legs, const Leg3PairKinematics& fk, const Vec3& qd_a,
+                         const Vec3& qd_b, const Vec3& omega_b, const Vec3& g_b, Vec3& h_a, Vec3& h_b) {
+  leg3PairRnea<false>(legs, fk, qd_a, qd_b, nullptr, nullptr, omega_b, Vec3::Zero(), -g_b, h_a, h_b);
+}
+
+void leg3PairInverseDynamics(const Leg3PairConstants& legs, const Leg3PairKinematics& fk, const Vec3& qd_a,
+                             const Vec3& qd_b, const Vec3& qdd_a, const Vec3& qdd_b, const BaseMotion& base,
+                             Vec3& h_a, Vec3& h_b) {
+  leg3PairRnea<true>(legs, fk, qd_a, qd_b, &qdd_a, &qdd_b, base.omega_b, base.domega_b, base.f_b, h_a, h_b);
 }
 
 void leg3PairFootVelocities(const Leg3PairKinematics& fk, const Vec3& qd_a, const Vec3& qd_b, Vec3& v_a, Vec3& v_b) {

@@ -101,7 +101,11 @@ void ProprioFilter::initialize(const legged::LeggedSample& in) {
 void ProprioFilter::legStage(const legged::LeggedSample& in) {
   const Vec3 g_b = R_w_b_.transpose() * options_.gravity_w;
   kin_.update(in.q);
-  contact_.update(in.t, in.q, in.qd, in.tau, omega_b_, g_b, &kin_);
+  BaseMotion base;  // the base's measured motion, for the GRF with the legs' inertia (contact.inertia)
+  base.omega_b = omega_b_;
+  base.domega_b = imu_.angularAcceleration();
+  base.f_b = f_b_;
+  contact_.update(in.t, in.q, in.qd, in.tau, base, g_b, &kin_);
   for (int i = 0; i < model_->numLegs(); ++i) stance_[static_cast<std::size_t>(i)] = contact_.leg(i).alpha;
   legodom_.update(in.q, in.qd, omega_b_, stance_.get(), &kin_);
 }

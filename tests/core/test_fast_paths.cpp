@@ -187,6 +187,68 @@ TEST(FastPaths, ThreeJointPairMatchesGeneralKinematicsAndBiasTorques) {
   std::printf("three-joint pair path: worst relative difference h %.2e, J %.2e\n", worst_h, worst_J);
 }
 
+TEST(FastPaths, ThreeJointPairInverseDynamicsMatchesTheGeneralRecursion) {
+  // The legs' free-motion inverse dynamics with joint and base accelerations (the GRF with the
+  // legs' inertia removed, legged/contact.hpp) by the pair path and by the one-leg paths, against
+  // legInverseDynamics (no foot force) on every three-joint leg; with qdd = 0, domega = 0 and
+  // f_b = -g_b it is the paper's h.
+  std::vector<RobotModel> robots;
+  for (const auto& robot : {test::hexapod(), test::fixedJointLeg(), test::hyq()}) robots.push_back(robot.build());
+  std::vector<const Leg*> legs;
+  for (const RobotModel& m : robots)
+    for (const Leg& leg : m.legs())
+      if (leg.dof == 3) legs.push_back(&leg);
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> u(-1.5, 1.5);
+  auto random3 = [&](double scale) { return Vec3(scale * u(rng), scale * u(rng), scale * u(rng)); };
+  double worst = 0.0, inertial = 0.0;
+  for (const Leg* a : legs) {
+    for (const Leg* b : legs) {
+      const Leg3PairConstants pair(*a, *b);
+      for (int trial = 0; trial < 5; ++trial) {
+        const Vec3 q_a = random3(1.0), q_b = a == b ? q_a : random3(1.0);
+        const Vec3 qd_a = random3(4.0), qd_b = a == b ? qd_a : random3(4.0);
+        const Vec3 qdd_a = random3(60.0), qdd_b = a == b ? qdd_a : random3(60.0);
+        BaseMotion base;
+        base.omega_b = random3(1.0);
+        base.domega_b = random3(5.0);
+        base.f_b = Vec3(0, 0, 9.81) + random3(3.0);
+        Leg3PairKinematics fk;
+        leg3PairForwardKinematics(pair, q_a, q_b, fk);
+        Vec3 h_a, h_b;
+        leg3PairInverseDynamics(pair, fk, qd_a, qd_b, qdd_a, qdd_b, base, h_a, h_b);
+        const Leg* leg[2] = {a, b};
+        const Vec3 q[2] = {q_a, q_b}, qd[2] = {qd_a, qd_b}, qdd[2] = {qdd_a, qdd_b}, h[2] = {h_a, h_b};
+        for (int lane = 0; lane < 2; ++lane) {
+          LegWorkspace ws;
+          LegVector q_l = q[lane], qd_l = qd[lane], qdd_l = qdd[lane];
+          LegVector h_ref(3), h_one(3), h_bias(3);
+          legInverseDynamics(*leg[lane], q_l, qd_l, qdd_l, base, ws, h_ref);
+          legForwardKinematics(*leg[lane], q_l, ws);
+          legInverseDynamicsFromKinematics(*leg[lane], ws, qd_l, qdd_l, base, h_one);
+          EXPECT_EQ(h_one, h_ref) << leg[lane]->name;
+          EXPECT_LE((h[lane] - Vec3(h_ref)).norm(), 1e-12 * h_ref.norm()) << leg[lane]->name << " trial " << trial;
+          worst = std::max(worst, (h[lane] - Vec3(h_ref)).norm() / h_ref.norm());
+          // The accelerations matter: the paper's h at the same state differs.
+          legBiasTorques(*leg[lane], q_l, qd_l, base.omega_b, -base.f_b, ws, h_bias);
+          inertial = std::max(inertial, (h_ref - h_bias).norm() / h_ref.norm());
+        }
+        // The paper's case through the full path equals leg3PairBiasTorques.
+        BaseMotion paper;
+        paper.omega_b = base.omega_b;
+        paper.f_b = base.f_b;
+        Vec3 p_a, p_b, r_a, r_b;
+        leg3PairInverseDynamics(pair, fk, qd_a, qd_b, Vec3::Zero(), Vec3::Zero(), paper, p_a, p_b);
+        leg3PairBiasTorques(pair, fk, qd_a, qd_b, paper.omega_b, -paper.f_b, r_a, r_b);
+        EXPECT_LE((p_a - r_a).norm(), 1e-12 * r_a.norm());
+        EXPECT_LE((p_b - r_b).norm(), 1e-12 * r_b.norm());
+      }
+    }
+  }
+  EXPECT_GT(inertial, 0.1);
+  std::printf("pair inverse dynamics: worst relative difference %.2e\n", worst);
+}
+
 TEST(FastPaths, ThreeJointPairGrfFallsBackPerLane) {
   // HyQ's straight leg (q = 0: J has a zero row) in one lane, a bent leg in the other: the
   // singular lane takes grfFromTorques3's decomposition (finite, minimum norm), the other the

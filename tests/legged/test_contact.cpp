@@ -2,6 +2,8 @@
 // with a known foot force, so the estimate must return that force to round-off.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "kinematic_motion.hpp"
@@ -133,6 +135,76 @@ TEST(Contact, SingleThresholdHysteresisAndDwell) {
   EXPECT_EQ(dwell, expect_dwell);
 }
 
+TEST(Contact, LegInertiaRemovesTheTorquesOfAnAcceleratingSwingLeg) {
+  // Every leg swings on q(t) = q0 + A sin(w t) (2.5 Hz, 0.4 rad: about 100 rad/s^2 peak) with no
+  // ground force while the base rocks and heaves; the torques are the legs' full inverse dynamics.
+  // The paper's h (qdd = 0, no base acceleration) reads the legs' inertia as a load; with
+  // `inertia` the detector differentiates qd (30 Hz low-pass) and uses the base's measured
+  // motion, and what is left is the low-pass's lag.
+  const RobotModel m = loadShippedRobot("hyq");
+  const Eigen::VectorXd q0 = test::nominalStance(m);
+  const double w = 2.0 * M_PI * 2.5, A = 0.4, dt = 1e-3;
+  ContactOptions paper_o, inertia_o;
+  inertia_o.inertia = true;
+  ContactDetector paper(m, paper_o, kStandardGravity), inertia(m, inertia_o, kStandardGravity);
+  double sum_paper = 0.0, sum_inertia = 0.0, max_inertia = 0.0;
+  int n = 0;
+  LegWorkspace ws;
+  for (int k = 0; k <= 2000; ++k) {
+    const double t = k * dt;
+    Eigen::VectorXd q(m.numJoints()), qd(m.numJoints()), qdd(m.numJoints()), tau(m.numJoints());
+    for (int j = 0; j < m.numJoints(); ++j) {
+      const double ph = 0.7 * j;
+      q[j] = q0[j] + A * std::sin(w * t + ph);
+      qd[j] = A * w * std::cos(w * t + ph);
+      qdd[j] = -A * w * w * std::sin(w * t + ph);
+    }
+    BaseMotion base;
+    base.omega_b = Vec3(0.3 * std::sin(3.0 * t), 0.2 * std::cos(2.0 * t), 0.1);
+    base.domega_b = Vec3(0.9 * std::cos(3.0 * t), -0.4 * std::sin(2.0 * t), 0.0);
+    const Vec3 g_b(0.0, 0.0, -kStandardGravity);
+    base.f_b = -g_b + Vec3(0.5 * std::sin(4.0 * t), 0.0, 3.0 * std::sin(2.0 * M_PI * 1.4 * t));
+    for (int l = 0; l < m.numLegs(); ++l) {
+      const Leg& leg = m.leg(l);
+      LegVector tau_l(leg.dof);
+      legInverseDynamics(leg, q.segment(leg.first_joint, leg.dof), qd.segment(leg.first_joint, leg.dof),
+                         qdd.segment(leg.first_joint, leg.dof), base, ws, tau_l);
+      tau.segment(leg.first_joint, leg.dof) = tau_l;
+    }
+    paper.update(t, q, qd, tau, base, g_b);
+    inertia.update(t, q, qd, tau, base, g_b);
+    if (t < 0.5) continue;  // the low-pass settles
+    for (int l = 0; l < m.numLegs(); ++l) {
+      sum_paper += std::pow(paper.leg(l).force_norm, 2);
+      sum_inertia += std::pow(inertia.leg(l).force_norm, 2);
+      max_inertia = std::max(max_inertia, inertia.leg(l).force_norm);
+      EXPECT_FALSE(inertia.leg(l).alpha) << "t " << t << " leg " << l;
+    }
+    n += m.numLegs();
+  }
+  const double rms_paper = std::sqrt(sum_paper / n), rms_inertia = std::sqrt(sum_inertia / n);
+  std::printf("swinging legs, |F| RMS: paper's h %.1f N, with the legs' inertia %.1f N (max %.1f N)\n", rms_paper,
+              rms_inertia, max_inertia);
+  EXPECT_GT(rms_paper, 30.0);
+  EXPECT_LT(rms_inertia, 0.2 * rms_paper);
+  EXPECT_LT(max_inertia, paper.epsilon());
+}
+
+TEST(Contact, LegInertiaKeepsTheStanceForce) {
+  // A held foot force (makeCase: no accelerations) is recovered with inertia on as well.
+  const RobotModel m = loadShippedRobot("hyq");
+  std::mt19937 rng(5);
+  const std::vector<Vec3> F{Vec3(10, -5, 250), Vec3(0, 0, 0), Vec3(-20, 8, 180), Vec3(3, 1, 90)};
+  const GrfCase c = makeCase(m, rng, F);
+  ContactOptions o;
+  o.inertia = true;
+  ContactDetector d(m, o, kStandardGravity);
+  for (int k = 0; k < 3; ++k) d.update(0.001 * k, c.q, c.qd, c.tau, c.omega_b, c.g_b);
+  for (int l = 0; l < m.numLegs(); ++l)
+    EXPECT_LE((d.leg(l).F_b_foot - F[static_cast<std::size_t>(l)]).norm(), 1e-9 * (1.0 + F[static_cast<std::size_t>(l)].norm()));
+  EXPECT_EQ(d.jointAccelerations().norm(), 0.0);  // constant qd
+}
+
 TEST(Contact, OptionsAreValidated) {
   const RobotModel m = loadShippedRobot("hyq");
   ContactOptions o;
@@ -144,6 +216,12 @@ TEST(Contact, OptionsAreValidated) {
   EXPECT_THROW(ContactDetector(m, o, kStandardGravity), InputError);
   o = ContactOptions{};
   o.min_dwell_s = std::nan("");
+  EXPECT_THROW(o.validate(), InputError);
+  o = ContactOptions{};
+  o.qdd_cutoff_hz = 0.0;
+  EXPECT_THROW(o.validate(), InputError);
+  o = ContactOptions{};
+  o.qdd_max_dt_s = -1.0;
   EXPECT_THROW(o.validate(), InputError);
 }
 

@@ -19,6 +19,8 @@ void ContactOptions::validate() const {
   require(std::isfinite(epsilon_n) && epsilon_n >= 0.0, "epsilon_n must be >= 0 [N] (0 = use epsilon_fraction)");
   require(std::isfinite(hysteresis_n) && hysteresis_n >= 0.0, "hysteresis_n must be >= 0 [N]");
   require(std::isfinite(min_dwell_s) && min_dwell_s >= 0.0, "min_dwell_s must be >= 0 [s]");
+  require(std::isfinite(qdd_cutoff_hz) && qdd_cutoff_hz > 0.0, "qdd_cutoff_hz must be a finite number > 0 [Hz]");
+  require(std::isfinite(qdd_max_dt_s) && qdd_max_dt_s > 0.0, "qdd_max_dt_s must be a finite number > 0 [s]");
 }
 
 double contactThreshold(const ContactOptions& options, const RobotModel& model, double g) {
@@ -35,11 +37,15 @@ ContactDetector::ContactDetector(const RobotModel& model, const ContactOptions& 
                                                       std::to_string(2.0 * epsilon_) + " N)");
   legs_.resize(static_cast<std::size_t>(model.numLegs()));
   t_switch_.assign(legs_.size(), 0.0);
+  qd_prev_ = Eigen::VectorXd::Zero(model.numJoints());
+  qdd_ = Eigen::VectorXd::Zero(model.numJoints());
 }
 
 void ContactDetector::reset() {
   for (auto& l : legs_) l = LegContact{};
   started_ = false;
+  qd_prev_.setZero();
+  qdd_.setZero();
 }
 
 int ContactDetector::numStance() const {
@@ -50,11 +56,33 @@ int ContactDetector::numStance() const {
 
 void ContactDetector::update(double t, const LegVectorRef& q, const LegVectorRef& qd, const LegVectorRef& tau,
                              const Vec3& omega_b, const Vec3& g_b, LegKinematicsCache* kin) {
+  BaseMotion base;
+  base.omega_b = omega_b;
+  base.f_b = -g_b;
+  update(t, q, qd, tau, base, g_b, kin);
+}
+
+void ContactDetector::update(double t, const LegVectorRef& q, const LegVectorRef& qd, const LegVectorRef& tau,
+                             const BaseMotion& base, const Vec3& g_b, LegKinematicsCache* kin) {
   if (kin == nullptr) {
     own_kin_.update(q);
     kin = &own_kin_;
   }
-  kin->updateDynamics(qd, tau, omega_b, g_b);
+  if (options_.inertia) {
+    // qdd: first-order low-pass of the qd difference, y += a (x - y), a = dt / (dt + 1 / (2 pi fc)).
+    const double dt = t - t_prev_;
+    if (started_ && dt > 0.0 && dt <= options_.qdd_max_dt_s) {
+      const double a = dt / (dt + 1.0 / (2.0 * 3.14159265358979323846 * options_.qdd_cutoff_hz));
+      qdd_ += a * ((qd - qd_prev_) / dt - qdd_);
+    } else {
+      qdd_.setZero();
+    }
+    qd_prev_ = qd;
+    t_prev_ = t;
+    kin->updateDynamics(qd, qdd_, tau, base);
+  } else {
+    kin->updateDynamics(qd, tau, base.omega_b, g_b);
+  }
   const double on = epsilon_ + 0.5 * options_.hysteresis_n;
   const double off = epsilon_ - 0.5 * options_.hysteresis_n;
   for (int i = 0; i < model_->numLegs(); ++i) {

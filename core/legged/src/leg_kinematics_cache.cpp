@@ -76,6 +76,28 @@ void LegKinematicsCache::updateDynamics(const LegVectorRef& qd, const LegVectorR
   }
 }
 
+void LegKinematicsCache::updateDynamics(const LegVectorRef& qd, const LegVectorRef& qdd, const LegVectorRef& tau,
+                                        const BaseMotion& base) {
+  for (const Pair& pr : pairs_) {
+    Slot& a = slots_[static_cast<std::size_t>(pr.leg_a)];
+    Slot& b = slots_[static_cast<std::size_t>(pr.leg_b)];
+    Vec3 h_a, h_b;
+    leg3PairInverseDynamics(pr.constants, pr.fk, qd.segment<3>(a.first_joint), qd.segment<3>(b.first_joint),
+                            qdd.segment<3>(a.first_joint), qdd.segment<3>(b.first_joint), base, h_a, h_b);
+    leg3PairGroundReactionForces(pr.fk, tau.segment<3>(a.first_joint), tau.segment<3>(b.first_joint), h_a, h_b, a.F,
+                                 b.F);
+    a.h = h_a;
+    b.h = h_b;
+  }
+  for (std::size_t k = 0; k < slots_.size(); ++k) {
+    Slot& s = slots_[k];
+    if (s.fast) continue;
+    legInverseDynamicsFromKinematics(model_->legs()[k], ws_[k], qd.segment(s.first_joint, s.dof),
+                                     qdd.segment(s.first_joint, s.dof), base, s.h);
+    s.F = grfFromTorques(J_[k], tau.segment(s.first_joint, s.dof), s.h);
+  }
+}
+
 void LegKinematicsCache::updateBaseVelocities(const LegVectorRef& qd, const Vec3& omega_b) {
   for (const Pair& pr : pairs_) {
     Slot& a = slots_[static_cast<std::size_t>(pr.leg_a)];
@@ -89,6 +111,29 @@ void LegKinematicsCache::updateBaseVelocities(const LegVectorRef& qd, const Vec3
     Slot& s = slots_[k];
     if (s.fast) continue;
     s.v = legBaseVelocity(J_[k], s.p, qd.segment(s.first_joint, s.dof), omega_b);
+  }
+}
+
+void LegKinematicsCache::updateBaseVelocities(const LegVectorRef& qd, const Vec3& omega_b, const Vec3& up_b) {
+  updateBaseVelocities(qd, omega_b);
+  for (const Pair& pr : pairs_) {
+    for (int lane = 0; lane < (pr.leg_a == pr.leg_b ? 1 : 2); ++lane) {
+      const int l = lane == 0 ? pr.leg_a : pr.leg_b;
+      const double r = model_->leg(l).foot_radius;
+      if (!(r > 0.0)) continue;
+      Slot& s = slots_[static_cast<std::size_t>(l)];
+      Vec3 omega_foot_b = omega_b;
+      for (int i = 0; i < 3; ++i) omega_foot_b += qd[s.first_joint + i] * pr.fk.axis_b[static_cast<std::size_t>(i)].lane(lane);
+      s.v += legRollingVelocity(omega_foot_b, up_b, r);
+    }
+  }
+  for (std::size_t k = 0; k < slots_.size(); ++k) {
+    Slot& s = slots_[k];
+    const double r = model_->legs()[k].foot_radius;
+    if (s.fast || !(r > 0.0)) continue;
+    Vec3 omega_foot_b = omega_b;
+    for (int i = 0; i < s.dof; ++i) omega_foot_b += qd[s.first_joint + i] * ws_[k].axis_b_i[static_cast<std::size_t>(i)];
+    s.v += legRollingVelocity(omega_foot_b, up_b, r);
   }
 }
 

@@ -15,7 +15,11 @@ std::vector<config::OptionEntry> contactSchema(ContactOptions& o) {
                 "[-] GRF threshold as a fraction of the static load per leg m g / n_legs"),
           field("epsilon_n", &o.epsilon_n, "[N] absolute threshold; > 0 overrides epsilon_fraction"),
           field("hysteresis_n", &o.hysteresis_n, "[N] hysteresis band (0 = off, the paper)"),
-          field("min_dwell_s", &o.min_dwell_s, "[s] minimum contact-state duration (0 = off)")};
+          field("min_dwell_s", &o.min_dwell_s, "[s] minimum contact-state duration (0 = off)"),
+          field("inertia", &o.inertia,
+                "remove the legs' inertial torques (qdd, base acceleration) from the GRF (false = the paper's h)"),
+          field("qdd_cutoff_hz", &o.qdd_cutoff_hz, "[Hz] low-pass of the qd difference giving qdd (inertia)"),
+          field("qdd_max_dt_s", &o.qdd_max_dt_s, "[s] longer sample steps reset qdd to zero (inertia)")};
 }
 
 std::vector<config::OptionEntry> softContactSchema(SoftContactOptions& o) {

@@ -86,6 +86,15 @@ void legBiasTorques(const Leg& leg, const LegVectorRef& q_leg, const LegVectorRe
 void legBiasTorquesFromKinematics(const Leg& leg, const LegWorkspace& fk, const LegVectorRef& qd_leg,
                                   const Vec3& omega_b, const Vec3& g_b, Eigen::Ref<Eigen::VectorXd> h_out);
 
+/// legInverseDynamics without a foot force, for the pose whose forward kinematics fk already holds
+/// (as legBiasTorquesFromKinematics): the leg's free-motion torques
+///   h_full = M(q) qdd + c(q, qd, base motion) + g(q, base)  [N m],
+/// so that F_b_foot = -(J^T)^-1 (tau - h_full) is the ground force with the leg's own inertia
+/// removed (the paper's h is the case qdd = 0, base = {omega_b, 0, -g_b}).
+void legInverseDynamicsFromKinematics(const Leg& leg, const LegWorkspace& fk, const LegVectorRef& qd_leg,
+                                      const LegVectorRef& qdd_leg, const BaseMotion& base,
+                                      Eigen::Ref<Eigen::VectorXd> h_out);
+
 /// Smallest Hadamard ratio |det J| / (|J_0| |J_1| |J_2|) (1 for orthogonal columns, 0 when
 /// singular) for which grfFromTorques solves a square 3 x 3 J in closed form; below it the
 /// complete orthogonal decomposition is used.
@@ -189,6 +198,13 @@ void leg3PairForwardKinematics(const Leg3PairConstants& legs, const Vec3& q_a, c
 ///     N_i = n_i + R_{i+1} N_{i+1} + t_{i+1} x R_{i+1} F_{i+1};  h_i = a_i . N_i.
 void leg3PairBiasTorques(const Leg3PairConstants& legs, const Leg3PairKinematics& fk, const Vec3& qd_a,
                          const Vec3& qd_b, const Vec3& omega_b, const Vec3& g_b, Vec3& h_a, Vec3& h_b);
+
+/// legInverseDynamicsFromKinematics for a pair: the same recursion with the joint accelerations
+/// qdd (added to each link's angular acceleration, a_i qdd_i) and the base's full motion (omega_b,
+/// domega_b, proper acceleration f_b) instead of {omega_b, 0, -g_b} [N m].
+void leg3PairInverseDynamics(const Leg3PairConstants& legs, const Leg3PairKinematics& fk, const Vec3& qd_a,
+                             const Vec3& qd_b, const Vec3& qdd_a, const Vec3& qdd_b, const BaseMotion& base,
+                             Vec3& h_a, Vec3& h_b);
 
 /// v_b_foot = J_b_foot qd [m/s] (footVelocity) for a pair on its forward kinematics fk.
 void leg3PairFootVelocities(const Leg3PairKinematics& fk, const Vec3& qd_a, const Vec3& qd_b, Vec3& v_a, Vec3& v_b);

@@ -8,6 +8,15 @@
 // g_b = R_w_b^T g_w from the current attitude estimate) and the solve is core's grfFromTorques.
 // Optional hysteresis (two thresholds) and minimum dwell time, both off by default so that the
 // paper's single-threshold detector is reproduced.
+//
+// Optional leg inertia (`inertia`, off by default: the paper's h has qdd = 0): h becomes the leg's
+// whole free-motion inverse dynamics,
+//   h = ID(q, qd, qdd, {omega_b, domega_b, f_b})  = M(q) qdd + c + g          [N m],
+// with qdd the derivative of qd low-passed at qdd_cutoff_hz (first order) and the base's angular
+// acceleration domega_b and proper acceleration f_b (accelerometer at the base origin) as measured.
+// A swing leg that the controller accelerates then reads as unloaded: without it the torques
+// that start a swing read as a load of the order of the leg's weight times its acceleration over
+// g (MuJoCo's HyQ: ~450 N for ~60 ms after each lift-off of a front leg).
 #pragma once
 
 #include <vector>
@@ -29,6 +38,12 @@ struct ContactOptions {
   double hysteresis_n = 0.0;
   /// Minimum time a contact state is held before it may change [s]. 0 = off.
   double min_dwell_s = 0.0;
+  /// Remove the legs' inertial torques from the GRF (see the header comment). false = the paper.
+  bool inertia = false;
+  /// Cut-off of the first-order low-pass on the joint-velocity difference giving qdd [Hz], > 0.
+  double qdd_cutoff_hz = 30.0;
+  /// Longer sample steps reset the qdd estimate to zero [s], > 0.
+  double qdd_max_dt_s = 0.05;
 
   /// Throws InputError(kBadOption) for a negative or non-finite field or hysteresis >= 2 epsilon
   /// (checked when the threshold is resolved, see ContactDetector).
@@ -56,6 +71,14 @@ class ContactDetector {
   /// (optional) holds the forward kinematics at this q (computed here when null) and receives h.
   void update(double t, const LegVectorRef& q, const LegVectorRef& qd, const LegVectorRef& tau,
               const Vec3& omega_b, const Vec3& g_b, LegKinematicsCache* kin = nullptr);
+  /// The same with the base's measured motion: base.omega_b as omega_b above; base.domega_b
+  /// [rad/s^2] and base.f_b (proper acceleration of the base origin, base frame [m/s^2]) are used
+  /// when options.inertia is on (else g_b as above).
+  void update(double t, const LegVectorRef& q, const LegVectorRef& qd, const LegVectorRef& tau,
+              const BaseMotion& base, const Vec3& g_b, LegKinematicsCache* kin = nullptr);
+
+  /// The joint accelerations of the last update [rad/s^2] (zero unless options.inertia).
+  const Eigen::VectorXd& jointAccelerations() const { return qdd_; }
 
   const std::vector<LegContact>& legs() const { return legs_; }
   const LegContact& leg(int i) const { return legs_[static_cast<std::size_t>(i)]; }
@@ -70,6 +93,8 @@ class ContactDetector {
   std::vector<double> t_switch_;  ///< time of each leg's last state change [s]
   bool started_ = false;
   LegKinematicsCache own_kin_;
+  Eigen::VectorXd qd_prev_, qdd_;  ///< inertia: the last qd and the low-passed qdd (model order)
+  double t_prev_ = 0.0;
 };
 
 /// Resolved contact threshold [N]: epsilon_n if > 0, else epsilon_fraction m g / n_legs.

@@ -26,6 +26,12 @@ class LegKinematicsCache {
   /// rotating at omega_b [rad/s] and gravity g_b in the base frame [m/s^2] (core legBiasTorques).
   /// qd, tau in the model's joint order. Read them with biasTorques() and groundReactionForce().
   void updateDynamics(const LegVectorRef& qd, const LegVectorRef& tau, const Vec3& omega_b, const Vec3& g_b);
+  /// The same with the legs' inertia: h = M(q) qdd + c(q, qd, base) + g(q, base), the joint
+  /// accelerations qdd [rad/s^2] (model order) and the base's full motion (core
+  /// legInverseDynamicsFromKinematics, leg3PairInverseDynamics), so that F is the ground's force
+  /// alone while a leg accelerates (a swing leg's torques are not read as a load).
+  void updateDynamics(const LegVectorRef& qd, const LegVectorRef& qdd, const LegVectorRef& tau,
+                      const BaseMotion& base);
 
   const Vec3& footPosition(int leg) const { return slots_[static_cast<std::size_t>(leg)].p; }
   /// R_b_foot(q): the foot frame's orientation in the base at the q of the last update() (the
@@ -40,6 +46,10 @@ class LegKinematicsCache {
   /// [m/s] (legBaseVelocity, leg_odometry.hpp); qd in the model's joint order. Read them with
   /// baseVelocity().
   void updateBaseVelocities(const LegVectorRef& qd, const Vec3& omega_b);
+  /// The same for feet that roll (leg_odometry.hpp legRollingVelocity): each leg's v_b^l gains
+  /// r_l (omega_b + sum_i a_i qd_i) x up_b, r_l the model's foot radius, up_b the world's up in the
+  /// base frame (unit).
+  void updateBaseVelocities(const LegVectorRef& qd, const Vec3& omega_b, const Vec3& up_b);
   /// v_b^l of the last updateBaseVelocities() [m/s].
   const Vec3& baseVelocity(int leg) const { return slots_[static_cast<std::size_t>(leg)].v; }
 
