@@ -211,8 +211,15 @@ void FactorGraphSmoother::contactStage(const legged::LeggedSample& in, const Nav
   const Vec3 omega_b = mount_.R_b_imu * (in.gyro - est.b_g);
   const Vec3 g_b = est.R_w_b.transpose() * options_.gravity_w;
   kin_.update(in.q);
-  contact_.update(in.t, in.q, in.qd, in.tau, omega_b, g_b, &kin_);
-  kin_.updateBaseVelocities(in.qd, omega_b);
+  BaseMotion base;  // the base's measured motion, for the GRF with the legs' inertia (contact.inertia)
+  base.omega_b = omega_b;
+  base.domega_b = imu_.angularAcceleration();
+  base.f_b = imu_.specificForce(in.acc - est.b_a, omega_b);
+  contact_.update(in.t, in.q, in.qd, in.tau, base, g_b, &kin_);
+  if (options_.rolling_feet)
+    kin_.updateBaseVelocities(in.qd, omega_b, Vec3(-g_b.normalized()));
+  else
+    kin_.updateBaseVelocities(in.qd, omega_b);
   for (int l = 0; l < model_->numLegs(); ++l) v_leg_[static_cast<std::size_t>(l)] = kin_.baseVelocity(l);
 }
 

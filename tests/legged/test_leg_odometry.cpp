@@ -6,6 +6,7 @@
 #include <random>
 
 #include "kinematic_motion.hpp"
+#include "proprio/legged/compliance.hpp"
 #include "proprio/legged/leg_odometry.hpp"
 
 namespace proprio::legged {
@@ -143,6 +144,50 @@ TEST(LegOdometry, AnalyticJacobiansMatchCentralDifferences) {
       wm[k] -= h;
       const Vec3 dw = (legBaseVelocity(leg, q, qd, wp, ws) - legBaseVelocity(leg, q, qd, wm, ws)) / (2 * h);
       EXPECT_LT((Jac.d_omega.col(k) - dw).norm(), 1e-7);
+    }
+  }
+}
+
+TEST(LegOdometry, RollingFeetAddTheRateOfTheRollingDisplacement) {
+  // legRollingVelocity through LegKinematicsCache::updateBaseVelocities(qd, omega_b, up_b) is the
+  // time derivative of compliance.hpp's rollingDisplacement (the contact points' model), base
+  // frame: a central difference of r Log(R_w_foot(t) R_w_foot(0)^T) x e_z with R_w_foot(t) =
+  // R_w_b Exp(omega_b t) R_b_foot(q + qd t).
+  const RobotModel m = loadShippedRobot("hyq");
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0.0, 1.0);
+  LegKinematicsCache kin(m), kin_t(m);
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::VectorXd q = test::nominalStance(m), qd(m.numJoints());
+    for (int j = 0; j < m.numJoints(); ++j) {
+      q[j] += 0.2 * n(rng);
+      qd[j] = 1.5 * n(rng);
+    }
+    const Vec3 omega_b = 0.5 * Vec3(n(rng), n(rng), n(rng));
+    const Mat3 R_w_b = rotationFromRollPitchYaw(0.2 * n(rng), 0.2 * n(rng), n(rng));
+    const Vec3 up_b = R_w_b.transpose() * Vec3::UnitZ();
+    kin.update(q);
+    kin.updateBaseVelocities(qd, omega_b);
+    std::vector<Vec3> v_still;
+    for (int l = 0; l < m.numLegs(); ++l) v_still.push_back(kin.baseVelocity(l));
+    kin.updateBaseVelocities(qd, omega_b, up_b);
+    const double h = 1e-6;
+    auto footRotationAt = [&](double t, int l) {
+      const Eigen::VectorXd q_t = q + t * qd;
+      kin_t.update(q_t);
+      return Mat3(R_w_b * expSO3(t * omega_b) * kin_t.footRotation(l));
+    };
+    for (int l = 0; l < m.numLegs(); ++l) {
+      const double r = m.leg(l).foot_radius;
+      ASSERT_GT(r, 0.0);
+      const Mat3 R0 = footRotationAt(0.0, l);
+      const Vec3 o_plus = rollingDisplacement(R0, footRotationAt(h, l), r);
+      const Vec3 o_minus = rollingDisplacement(R0, footRotationAt(-h, l), r);
+      const Vec3 rate_b = R_w_b.transpose() * (o_plus - o_minus) / (2.0 * h);
+      const Vec3 added = kin.baseVelocity(l) - v_still[static_cast<std::size_t>(l)];
+      EXPECT_LE((added - rate_b).norm(), 1e-7) << "leg " << l << " trial " << trial;
+      EXPECT_GT(added.norm(), 1e-3);
+      EXPECT_NEAR(added.dot(up_b), 0.0, 1e-12);  // rolling moves the centre along the ground
     }
   }
 }

@@ -54,6 +54,10 @@ struct SmootherOptions {
     l.loss_scale = 3.0;
     return l;
   }();
+  /// The feet roll (legged/leg_odometry.hpp legRollingVelocity, the robot's foot radii): each leg's
+  /// velocity sample gains r omega_foot x up, as the terrain-aware contact points gain the rolling
+  /// displacement. false = eq. (8) as the paper's filter has it (a foot centre that stays put).
+  bool rolling_feet = true;
   legged::ContactOptions contact;           ///< GRF threshold (the filter's, legged/contact.hpp)
   legged::SoftContactOptions soft_contact;  ///< soft weights about that threshold
   double min_sample_weight = 1e-3;          ///< samples with W below this are not added [-]

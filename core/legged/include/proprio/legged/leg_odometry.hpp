@@ -52,6 +52,15 @@ inline Vec3 legBaseVelocityFromFoot(const Vec3& v_b_foot, const Vec3& p_b_foot, 
   return -(v_b_foot + omega_b.cross(p_b_foot));
 }
 
+/// Rolling of a spherical foot of radius r [m] (compliance.hpp rollingDisplacement, its rate):
+/// without slipping the foot centre moves at  r omega_foot x up  while the foot turns, so a stance
+/// leg measures  v_b^l = -(J qd + omega_b x p_b_foot) + r omega_foot_b x up_b  [m/s], with
+/// omega_foot_b = omega_b + sum_i a_i qd_i (the foot's angular velocity, base frame) and up_b the
+/// world's up in the base (-g_b / |g_b|). This returns the added term.
+inline Vec3 legRollingVelocity(const Vec3& omega_foot_b, const Vec3& up_b, double radius_m) {
+  return radius_m * omega_foot_b.cross(up_b);
+}
+
 /// Eq. (8) over all legs of a model.
 class LegOdometry {
  public:
