@@ -22,5 +22,5 @@ proprio_library(NAME sim
     src/scenario.cpp
     src/log.cpp
     src/mujoco_engine.cpp
-  DEPS proprio::datasets proprio::core
+  DEPS proprio::datasets proprio::core proprio::legged
   PRIVATE_DEPS proprio_mujoco_lib)

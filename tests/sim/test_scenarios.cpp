@@ -10,7 +10,9 @@
 #include <unistd.h>
 
 #include "proprio/core/error.hpp"
+#include "proprio/core/leg_kinematics.hpp"
 #include "proprio/datasets/io.hpp"
+#include "proprio/legged/compliance.hpp"
 #include "sim_metrics.hpp"
 #include "sim_test_utils.hpp"
 
@@ -234,6 +236,67 @@ TEST(ScenarioContent, WalkFoamCrossesRigidFoamRigidAndTheFeetSink) {
                 gs[0].mean_sinkage_m, gs[1].mean_sinkage_m, gs[1].secant_stiffness_npm, gs[1].mean_stance_load_n);
     EXPECT_LT(gs[0].mean_sinkage_m, 0.003);
     EXPECT_GT(gs[1].mean_sinkage_m, 0.04);
+  }
+}
+
+TEST(ScenarioContent, StanceFeetRollWithoutSlippingAndNoJointChattersAtItsTorqueLimit) {
+  // On the rigid walk, in both engines, each stance foot's centre moves by the rolling of its
+  // sphere (legged rollingDisplacement from the truth's foot rotation, the estimators' model)
+  // and its contact point stays put: |x_foot(t) - rolling(t) - x_foot(td)| small over the middle
+  // of every stance. Free legs do not chatter between the URDF effort limits: MuJoCo's stance
+  // law on a foot that had come off the ground did (2.5 % of all joint samples of this walk at a
+  // limit, 0.05 % since the law acts through the ground only).
+  for (Engine e : {Engine::kHome, Engine::kMujoco}) {
+    const SimResult& r = run(e, "walk_rigid", 30.0);
+    const RobotModel& m = *r.dataset.robot;
+    const SimTruth& T = r.truth;
+    const std::size_t n = T.t.size();
+    LegWorkspace ws;
+    auto footRotation = [&](int l, std::size_t k) {
+      const Leg& leg = m.leg(l);
+      legForwardKinematics(leg, T.q.col(static_cast<Eigen::Index>(k)).segment(leg.first_joint, leg.dof), ws);
+      return Mat3(T.R_w_b[k] * ws.R_b_i[static_cast<std::size_t>(leg.dof - 1)] * leg.T_last_foot.linear());
+    };
+    double sum_rolled = 0.0, worst_contact = 0.0;
+    int stances = 0;
+    for (int l = 0; l < m.numLegs(); ++l) {
+      const auto lu = static_cast<std::size_t>(l);
+      std::size_t k = n / 5;
+      while (k < n) {
+        while (k < n && !T.contact[lu][k]) ++k;
+        const std::size_t a = k;
+        while (k < n && T.contact[lu][k]) ++k;
+        if (k >= n || k - a < 200) continue;
+        // Middle 80 % of the stance (touchdown impacts and lift-off excluded).
+        const std::size_t a2 = a + (k - a) / 10, b2 = k - (k - a) / 10;
+        const Mat3 R_td = footRotation(l, a2);
+        for (std::size_t j = a2; j < b2; j += 10) {
+          const Vec3 o = legged::rollingDisplacement(R_td, footRotation(l, j), m.leg(l).foot_radius);
+          const Vec3 d = T.p_w_foot[lu][j] - o - T.p_w_foot[lu][a2];
+          worst_contact = std::max(worst_contact, d.head<2>().norm());
+        }
+        sum_rolled += (T.p_w_foot[lu][b2] - T.p_w_foot[lu][a2]).x();
+        ++stances;
+      }
+    }
+    int saturated = 0, joint_samples = 0;
+    for (int l = 0; l < m.numLegs(); ++l)
+      for (int i = 0; i < m.leg(l).dof; ++i) {
+        const double effort = m.leg(l).links[static_cast<std::size_t>(i)].effort;
+        const auto& tau = r.dataset.joints.tau.row(m.leg(l).first_joint + i);
+        joint_samples += static_cast<int>(tau.size());
+        // In the air (no ground force on the foot): where a free leg's control would chatter.
+        for (Eigen::Index k = 0; k < tau.size(); ++k)
+          saturated += effort > 0.0 && std::abs(tau[k]) >= 0.99 * effort &&
+                       !T.contact[static_cast<std::size_t>(l)][static_cast<std::size_t>(k)];
+      }
+    std::printf("%s/walk_rigid: %d stances, foot centre rolls %.2f mm forward per stance; contact point moves <= %.2f mm; "
+                "%d of %d joint samples at the effort limit with the foot in the air\n",
+                name(e), stances, 1e3 * sum_rolled / stances, 1e3 * worst_contact, saturated, joint_samples);
+    ASSERT_GT(stances, 100);
+    EXPECT_GT(sum_rolled / stances, 0.002);  // the shank turns ~0.2 rad: 2 cm x 0.2 = 4 mm
+    EXPECT_LT(worst_contact, 0.0015);
+    EXPECT_LT(saturated, 1e-3 * joint_samples);
   }
 }
 

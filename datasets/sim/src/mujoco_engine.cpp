@@ -602,7 +602,8 @@ void MujocoSimulator::control(double t) {
 }
 
 // Stance (bearing legs): the home engine's stance law of §3 as the force the leg applies on the
-// foot, F_leg = -F_cmd + D_st (v_att - v_foot) + K_st (x_contact - x_foot), by Jacobian-transpose
+// foot, F_leg = -F_cmd + D_st (v_att - v_foot) + K_st (x_contact - x_foot) (the last two only
+// while the ground pushes on the foot; F_leg = -F_cmd when it has come off), by Jacobian-transpose
 // torques tau = b + J^T R^T F_leg (b = MuJoCo's bias forces qfrc_bias of the leg's joints:
 // gravity, Coriolis, centrifugal). F_cmd.z is held at least at rest_force_n. Swing (and a stance
 // foot still reaching for the ground): joint PD on the IK of the swing reference, plus b and the
@@ -625,8 +626,15 @@ void MujocoSimulator::legTorques(double t) {
       Vec3 F = s.F_cmd;
       F.z() = std::max(F.z(), o_.mujoco.rest_force_n);
       const Vec3 v_att = gait_->stanceDampingTarget(t, s.x, base_);
-      Vec3 F_leg = -F + o_.stance_damping_nspm * (v_att - s.v);
-      if (s.latched) F_leg += o_.stance_stiffness_npm * (s.x_contact - s.x);
+      Vec3 F_leg = -F;
+      // The stance law's damping and stiffness act through the ground: on a bearing foot that has
+      // come off it (the trunk's weight transfer unloads a front foot before its scheduled
+      // lift-off), D_st on the light free leg would be unstable at the control rate (D dt / m_foot
+      // > 2: the joints chatter between their torque limits). Unloaded, the foot only presses.
+      if (s.F_ground.z() > 0.0) {
+        F_leg += o_.stance_damping_nspm * (v_att - s.v);
+        if (s.latched) F_leg += o_.stance_stiffness_npm * (s.x_contact - s.x);
+      }
       tl = bias + J.transpose() * (R.transpose() * F_leg);
       s.q_des = s.q;  // the next swing's IK starts from the stance pose
       s.tau_stance = tl - bias;  // for the blend into the swing

@@ -19,6 +19,7 @@
 #include "proprio/core/imu.hpp"
 #include "proprio/core/leg_kinematics.hpp"
 #include "proprio/core/robot_loader.hpp"
+#include "proprio/legged/leg_odometry.hpp"
 #include "trot.hpp"
 
 namespace proprio::sim {
@@ -41,6 +42,10 @@ struct LegState : LegGait {
   Vec3 a = Vec3::Zero();      // last acceleration [m/s^2]
   Vec3 F_leg = Vec3::Zero();  // force the leg applies on the foot mass
   FootGround ground;
+  // Rolling of the spherical foot (§4): the foot's world angular velocity from the last sample's
+  // IK [rad/s] and how far the centre has rolled since the foot touched the ground [m].
+  Vec3 omega_foot_w = Vec3::Zero();
+  Vec3 rolled = Vec3::Zero();
   LegVector q;  // last IK solution (warm start)
 };
 
@@ -246,7 +251,11 @@ void HomeSimulator::contactDynamics(double t) {
       TrotGait::swingReference(s, t, xd, vd, ad);
       s.F_leg = o_.swing_stiffness_npm * (xd - s.x) + o_.swing_damping_nspm * (vd - s.v) + o_.foot_mass_kg * (ad - g_w_);
     }
-    s.F_ground = ground_->force(s.x, s.v, r_foot_, h_, s.ground, counters_);
+    // The ground acts on the contact point of the rolling sphere: the centre minus how far it has
+    // rolled, moving at the centre's velocity minus the rolling rate r omega_foot x e_z
+    // (legged/leg_odometry.hpp legRollingVelocity, the estimators' model of the same feet).
+    const Vec3 v_roll = legged::legRollingVelocity(s.omega_foot_w, Vec3::UnitZ(), r_foot_);
+    s.F_ground = ground_->force(s.x - s.rolled, s.v - v_roll, r_foot_, h_, s.ground, counters_);
     s.a = (s.F_leg + s.F_ground) / o_.foot_mass_kg + g_w_;
     const Vec3 on_trunk = -s.F_leg;
     F_tr += on_trunk;
@@ -275,6 +284,10 @@ void HomeSimulator::integrate() {
   for (LegState& s : legs_) {
     s.v += h_ * s.a;
     s.x += h_ * s.v;
+    if (s.F_ground.z() > 0.0)
+      s.rolled += h_ * legged::legRollingVelocity(s.omega_foot_w, Vec3::UnitZ(), r_foot_);
+    else
+      s.rolled.setZero();
   }
 }
 
@@ -340,6 +353,10 @@ void HomeSimulator::recordSample(std::size_t k, double t_k) {
     const auto lu = Jm.partialPivLu();
     const Vec3 v_rel = R_w_b.transpose() * (s.v - base_.v_w_b) - omega_b.cross(p_b_foot);
     const Vec3 qd = lu.solve(v_rel);
+    legForwardKinematics(leg, s.q, ws_);
+    Vec3 omega_foot_b = omega_b;
+    for (int i = 0; i < 3; ++i) omega_foot_b += qd[i] * ws_.axis_b_i[static_cast<std::size_t>(i)];
+    s.omega_foot_w = R_w_b * omega_foot_b;
     // Jdot qd by a central difference of J along qd.
     const double e = 1e-6;
     const LegVector qp = s.q + e * qd, qm = s.q - e * qd;
