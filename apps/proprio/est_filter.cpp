@@ -14,6 +14,9 @@ namespace {
 filter::FilterOptions defaultsFor(bool terrain) {
   filter::FilterOptions o;
   o.terrain.enabled = terrain;
+  // The terrain-aware variant reads the GRF with the legs' inertia removed (legged/contact.hpp):
+  // its compliance law takes the load as an input. The paper's filter keeps the paper's h.
+  o.contact.inertia = terrain;
   return o;
 }
 

@@ -223,7 +223,7 @@ void ProprioFilter::terrainStage(const legged::LeggedSample& in, double dt) {
     if (ts.touchdown) {
       kf.touchdown(l, in.t, position() + m_w, force_z, map_, ts.id);
       lt = LegTerrain{};
-      lt.R_w_foot_td = R_w_b_ * kin_.footRotation(l);
+      lt.rolling.reset(R_w_b_ * kin_.footRotation(l));
       lt.t_last_contact = in.t;
     } else if (ts.in_stance && kf.inStance(l)) {
       lt.bin_force += force_z;
@@ -236,8 +236,9 @@ void ProprioFilter::terrainStage(const legged::LeggedSample& in, double dt) {
         lt.bin_n = 0;
         lt.max_sinkage = std::max(lt.max_sinkage, kf.sinkage(l));
         if (ts.contact) {
-          const Vec3 rolling = legged::rollingDisplacement(lt.R_w_foot_td, R_w_b_ * kin_.footRotation(l),
-                                                           model_->leg(l).foot_radius);
+          // The foot's rolling, with the radius of a sphere sunk by the law's current sinkage.
+          const Vec3& rolling = lt.rolling.update(
+              R_w_b_ * kin_.footRotation(l), legged::rollingRadius(model_->leg(l).foot_radius, kf.sinkage(l)));
           kf.updateContact(l, m_w - rolling);
           ++stats_.contact_updates;
         }

@@ -41,6 +41,7 @@ void SmootherOptions::validate() const {
   positive(terrain.sample_rate_hz, "terrain.sample_rate_hz");
   terrain.foothold.validate();
   positive(terrain.still_sinkage_m, "terrain.still_sinkage_m");
+  positive(terrain.still_speed_mps, "terrain.still_speed_mps");
   positive(terrain.walk_sigma_log_k, "terrain.walk_sigma_log_k");
   positive(terrain.walk_sigma_log_c, "terrain.walk_sigma_log_c");
   positive(terrain.walk_loss_scale, "terrain.walk_loss_scale");
@@ -103,6 +104,8 @@ std::vector<config::OptionEntry> smootherOptionsSchema(SmootherOptions& o) {
                                      field("foothold_loss_scale", &o.terrain.foothold.loss_scale, "[sigma]"),
                                      field("still_sinkage_m", &o.terrain.still_sinkage_m,
                                            "[m] leg-velocity samples weighted by 1 / (1 + (static sinkage / this)^2)"),
+                                     field("still_speed_mps", &o.terrain.still_speed_mps,
+                                           "[m/s] and by 1 / (1 + (vertical leg-vs-IMU velocity / this)^2)"),
                                      field("walk_sigma_log_k", &o.terrain.walk_sigma_log_k,
                                            "[-] random walk of log k from stance to stance"),
                                      field("walk_sigma_log_c", &o.terrain.walk_sigma_log_c, "[-] of log c"),

@@ -226,6 +226,7 @@ void FactorGraphSmoother::contactStage(const legged::LeggedSample& in, const Nav
 void FactorGraphSmoother::legSampleStage(const NavBiasState& est) {
   // Soft weights against the IMU-predicted velocity, one combined sample for the interval.
   const Vec3 v_hat_b = est.R_w_b.transpose() * est.v_w_b;
+  const Vec3 up_b = est.R_w_b.transpose().col(2);
   const double eps = contact_.epsilon();
   int n_stance = 0;
   double max_force_weight = 0.0;
@@ -234,8 +235,14 @@ void FactorGraphSmoother::legSampleStage(const NavBiasState& est) {
     const legged::LegContact& c = contact_.leg(l);
     const double pf = legged::forceContactProbability(c.force_norm, eps, options_.soft_contact);
     const double pc = legged::consistencyProbability((v_leg_[lu] - v_hat_b).norm(), options_.soft_contact);
-    w_leg_[lu] = pf * pc * (options_.terrain.enabled ? still_[lu] : 1.0);
-    max_force_weight = std::max(max_force_weight, pf * (options_.terrain.enabled ? still_[lu] : 1.0));
+    double still = 1.0;
+    if (options_.terrain.enabled) {
+      // A still foot (terrainStage) whose leg velocity agrees vertically with the IMU's prediction.
+      const double dv_up = (v_leg_[lu] - v_hat_b).dot(up_b) / options_.terrain.still_speed_mps;
+      still = still_[lu] / (1.0 + dv_up * dv_up);
+    }
+    w_leg_[lu] = pf * pc * still;
+    max_force_weight = std::max(max_force_weight, pf * still);
     n_stance += c.alpha ? 1 : 0;
     legs_[lu].contact = c.alpha;
     legs_[lu].force_norm = c.force_norm;
@@ -430,7 +437,7 @@ void FactorGraphSmoother::openStance(int leg, const NavBiasState& est, double fo
   st->t_touchdown = t;
   st->p_base_w = est.p_w_b;
   st->t_last = t;
-  st->R_w_foot_td = est.R_w_b * kin_.footRotation(leg);
+  st->rolling.reset(est.R_w_b * kin_.footRotation(leg));
   st->sinkage = std::make_shared<factors::StanceSinkage>(o.compliance, 1.0 / o.sample_rate_hz);
   st->sinkage->reserve(static_cast<std::size_t>(2.0 * o.sample_rate_hz));
   // Initial value: the compliance of the leg's last stance (or the prior), the foothold where the
@@ -581,8 +588,16 @@ void FactorGraphSmoother::terrainStage(const legged::LeggedSample& in, const Nav
         st->load_sum += std::max(force_z, 0.0);
         ++st->contact_samples;
         if (closed) {
-          const Vec3 rolling = legged::rollingDisplacement(st->R_w_foot_td, est.R_w_b * kin_.footRotation(l),
-                                                           model_->leg(l).foot_radius);
+          // The foot's rolling, with the radius of a sphere sunk by the current estimate's sinkage.
+          double d = 0.0;
+          if (st->block != nullptr) {
+            legged::ComplianceParams theta;
+            theta.log_k = st->block[factors::kStanceLogK];
+            theta.log_c = st->block[factors::kStanceLogC];
+            d = st->sinkage->at(n, theta).d;
+          }
+          const Vec3& rolling = st->rolling.update(est.R_w_b * kin_.footRotation(l),
+                                                   legged::rollingRadius(model_->leg(l).foot_radius, d));
           interval_.addFootholdSample(st->id, st->sinkage, o.foothold, kin_.footPosition(l), rolling, n);
         }
       }

@@ -19,6 +19,7 @@
 #include "proprio/core/imu.hpp"
 #include "proprio/core/leg_kinematics.hpp"
 #include "proprio/core/robot_loader.hpp"
+#include "proprio/legged/compliance.hpp"
 #include "proprio/legged/leg_odometry.hpp"
 #include "trot.hpp"
 
@@ -46,6 +47,7 @@ struct LegState : LegGait {
   // IK [rad/s] and how far the centre has rolled since the foot touched the ground [m].
   Vec3 omega_foot_w = Vec3::Zero();
   Vec3 rolled = Vec3::Zero();
+  Vec3 v_roll = Vec3::Zero();  // the centre's rolling rate at this sub-step [m/s]
   LegVector q;  // last IK solution (warm start)
 };
 
@@ -254,8 +256,10 @@ void HomeSimulator::contactDynamics(double t) {
     // The ground acts on the contact point of the rolling sphere: the centre minus how far it has
     // rolled, moving at the centre's velocity minus the rolling rate r omega_foot x e_z
     // (legged/leg_odometry.hpp legRollingVelocity, the estimators' model of the same feet).
-    const Vec3 v_roll = legged::legRollingVelocity(s.omega_foot_w, Vec3::UnitZ(), r_foot_);
-    s.F_ground = ground_->force(s.x - s.rolled, s.v - v_roll, r_foot_, h_, s.ground, counters_);
+    // A foot sunk by d rolls with the radius of its contact cap's centre (legged::rollingRadius).
+    const double sinkage = ground_->surfaceHeight(s.x) - (s.x.z() - r_foot_);
+    s.v_roll = legged::legRollingVelocity(s.omega_foot_w, Vec3::UnitZ(), legged::rollingRadius(r_foot_, sinkage));
+    s.F_ground = ground_->force(s.x - s.rolled, s.v - s.v_roll, r_foot_, h_, s.ground, counters_);
     s.a = (s.F_leg + s.F_ground) / o_.foot_mass_kg + g_w_;
     const Vec3 on_trunk = -s.F_leg;
     F_tr += on_trunk;
@@ -285,7 +289,7 @@ void HomeSimulator::integrate() {
     s.v += h_ * s.a;
     s.x += h_ * s.v;
     if (s.F_ground.z() > 0.0)
-      s.rolled += h_ * legged::legRollingVelocity(s.omega_foot_w, Vec3::UnitZ(), r_foot_);
+      s.rolled += h_ * s.v_roll;
     else
       s.rolled.setZero();
   }

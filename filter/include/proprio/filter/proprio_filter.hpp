@@ -186,7 +186,7 @@ class ProprioFilter final : public legged::Estimator {
     int contact_samples = 0;
     double max_sinkage = 0.0;
     double t_last_contact = 0.0;
-    Mat3 R_w_foot_td = Mat3::Identity();
+    legged::RollingAccumulator rolling;  ///< the foot's rolling since touchdown
   };
   std::vector<LegTerrain> leg_terrain_;
   std::vector<legged::StanceEstimate> finished_;  ///< reserved: flushed after every update

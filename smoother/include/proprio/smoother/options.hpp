@@ -89,6 +89,10 @@ struct SmootherOptions {
     /// law's static sinkage under the foot's current load: where the ground barely gives (rigid
     /// ground, rubber pads) the foot is still and the velocity model right [m], > 0.
     double still_sinkage_m = 0.003;
+    /// And by 1 / (1 + (dv_up / this)^2), dv_up the vertical difference between the leg's velocity
+    /// and the IMU-predicted one: a foot sinking into ground whose law is not learnt yet (the first
+    /// stances on foam) reads as the base rising at the sink rate [m/s], > 0.
+    double still_speed_mps = 0.05;
     double walk_sigma_log_k = 0.2;   ///< random walk of log k from stance to stance [-], > 0
     double walk_sigma_log_c = 0.3;   ///< of log c [-], > 0
     double walk_loss_scale = 2.0;    ///< Cauchy scale of the walk [sigma] (the terrain may change), > 0

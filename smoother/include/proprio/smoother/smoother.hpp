@@ -165,7 +165,7 @@ class FactorGraphSmoother final : public legged::Estimator {
     long long id = -1;
     int leg = -1;
     double t_touchdown = 0.0, t_last = 0.0;
-    Mat3 R_w_foot_td = Mat3::Identity();  ///< the foot's orientation at touchdown (rolling)
+    legged::RollingAccumulator rolling;   ///< the foot's rolling since touchdown
     Vec3 p_base_w = Vec3::Zero();         ///< the base position at touchdown (height-link eligibility)
     std::shared_ptr<factors::StanceSinkage> sinkage;
     double* block = nullptr;   ///< in the graph (batch: always; fixed-lag: until it is marginalized)

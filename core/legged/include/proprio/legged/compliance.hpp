@@ -26,6 +26,7 @@
 // k_sec = F / d_static(F), d_static = (F / k)^(1/n). For Kelvin-Voigt k_sec = k.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 #include "proprio/core/so3.hpp"
@@ -87,5 +88,29 @@ double secantStiffness(double force_n, const ComplianceParams& theta, const Comp
 inline Vec3 rollingDisplacement(const Mat3& R_w_foot_touchdown, const Mat3& R_w_foot, double radius_m) {
   return radius_m * logSO3(R_w_foot * R_w_foot_touchdown.transpose()).cross(Vec3::UnitZ());
 }
+
+/// Effective rolling radius of a sphere of radius r sunk by d into the ground [m]: it turns about
+/// the centre of its contact cap, d/2 below the surface, so its centre rolls at (r - d/2) omega;
+/// on rigid ground (d ~ 1 mm) nearly r, and a foot sunk by 2 r or more turns in its pocket (0).
+inline double rollingRadius(double radius_m, double sinkage_m) {
+  return std::max(0.0, radius_m - 0.5 * std::max(0.0, sinkage_m));
+}
+
+/// rollingDisplacement accumulated step by step with each step's effective radius (the sinkage
+/// changes through a stance): o += r_eff Log(R_w_foot R_prev^T) x e_z. For a constant radius and
+/// a fixed rotation axis it equals rollingDisplacement from the touchdown orientation.
+struct RollingAccumulator {
+  Mat3 R_prev = Mat3::Identity();  ///< the foot's orientation at the last step
+  Vec3 o = Vec3::Zero();           ///< the centre's rolling since reset, world [m]
+  void reset(const Mat3& R_w_foot) {
+    R_prev = R_w_foot;
+    o.setZero();
+  }
+  const Vec3& update(const Mat3& R_w_foot, double radius_m) {
+    o += radius_m * logSO3(R_w_foot * R_prev.transpose()).cross(Vec3::UnitZ());
+    R_prev = R_w_foot;
+    return o;
+  }
+};
 
 }  // namespace proprio::legged
