@@ -107,5 +107,35 @@ TEST(Rolling, ASphericalFootRollsItsRadiusTimesItsRotation) {
   EXPECT_LT((rollingDisplacement(R0, roll * R0, 0.02) - Vec3(0.0, 0.002, 0.0)).norm(), 1e-12);
 }
 
+TEST(Rolling, ASunkSphereRollsAboutItsContactCapAndTheAccumulatorSumsSteps) {
+  // r - d/2: 2 cm foot on rigid ground (1 mm) 1.95 cm, sunk 2 cm 1 cm, sunk 4 cm or more 0;
+  // a negative sinkage (above the surface) is no sinkage.
+  EXPECT_DOUBLE_EQ(rollingRadius(0.02, 0.001), 0.0195);
+  EXPECT_DOUBLE_EQ(rollingRadius(0.02, 0.02), 0.01);
+  EXPECT_DOUBLE_EQ(rollingRadius(0.02, 0.05), 0.0);
+  EXPECT_DOUBLE_EQ(rollingRadius(0.02, -0.01), 0.02);
+  // 30 steps of 0.01 rad about world y at a constant radius: the accumulator equals the one-shot
+  // displacement from the touchdown orientation.
+  const Mat3 R0 = rotationFromRollPitchYaw(0.1, 0.2, 0.5);
+  RollingAccumulator acc;
+  acc.reset(R0);
+  Mat3 R = R0;
+  for (int k = 0; k < 30; ++k) {
+    R = Eigen::AngleAxisd(0.01, Vec3::UnitY()).toRotationMatrix() * R;
+    acc.update(R, 0.02);
+  }
+  EXPECT_LT((acc.o - rollingDisplacement(R0, R, 0.02)).norm(), 1e-12);
+  // Half the steps at half the radius: 3/4 of the distance; reset starts again from zero.
+  acc.reset(R0);
+  R = R0;
+  for (int k = 0; k < 30; ++k) {
+    R = Eigen::AngleAxisd(0.01, Vec3::UnitY()).toRotationMatrix() * R;
+    acc.update(R, k < 15 ? 0.02 : 0.01);
+  }
+  EXPECT_LT((acc.o - Vec3(0.75 * 0.006, 0.0, 0.0)).norm(), 1e-12);
+  acc.reset(R);
+  EXPECT_EQ(acc.o.norm(), 0.0);
+}
+
 }  // namespace
 }  // namespace proprio::legged
