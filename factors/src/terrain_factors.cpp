@@ -1,3 +1,4 @@
+#include <algorithm>
 #include "proprio/factors/terrain_factors.hpp"
 
 #include <cmath>
@@ -61,8 +62,9 @@ FootholdFactor::FootholdFactor(const FootholdFactorOptions& options, std::shared
 }
 
 void FootholdFactor::addSample(double tau, const PreintegratedDeltas& d, const Vec3& p_b_foot, const Vec3& rolling,
-                               std::size_t force_index) {
-  samples_.push_back(Sample{tau, d.dR, d.dp, d.JRg, d.Jpg, d.Jpa, p_b_foot, rolling, force_index});
+                               std::size_t force_index, double sigma_xy_scale) {
+  samples_.push_back(
+      Sample{tau, d.dR, d.dp, d.JRg, d.Jpg, d.Jpa, p_b_foot, rolling, force_index, std::max(1.0, sigma_xy_scale)});
 }
 
 void FootholdFactor::finalize() { set_num_residuals(3 * static_cast<int>(samples_.size())); }
@@ -116,14 +118,16 @@ bool FootholdFactor::Evaluate(double const* const* parameters, double* residuals
   }
   evaluateTangent(parameters[0], parameters[1], residuals, jacobians ? Ji.data() : nullptr,
                   jacobians ? Js.data() : nullptr);
-  const double w = 1.0 / options_.sigma_m;
   for (int k = 0; k < n; ++k) {
+    // Whitening: 1 / sigma on z, 1 / (sigma * scale_k) on x and y.
+    const double wz = 1.0 / options_.sigma_m, wxy = wz / samples_[static_cast<std::size_t>(k)].sigma_xy_scale;
+    const Vec3 w(wxy, wxy, wz);
     Eigen::Map<Vec3> r(residuals + 3 * k);
-    r *= w;
+    r = r.cwiseProduct(w);
     if (jacobians) {
       Eigen::Matrix<double, 3, kTangentSize + kStanceSize, Eigen::RowMajor> J;
-      J.leftCols<kTangentSize>() = w * Ji.middleRows<3>(3 * k);
-      J.rightCols<kStanceSize>() = w * Js.middleRows<3>(3 * k);
+      J.leftCols<kTangentSize>() = w.asDiagonal() * Ji.middleRows<3>(3 * k);
+      J.rightCols<kStanceSize>() = w.asDiagonal() * Js.middleRows<3>(3 * k);
       applyRobustCorrection(loss_.get(), r, &J);
       Ji.middleRows<3>(3 * k) = J.leftCols<kTangentSize>();
       Js.middleRows<3>(3 * k) = J.rightCols<kStanceSize>();

@@ -26,14 +26,15 @@ void IntervalAccumulator::addLegSample(const Vec3& v_b, double weight, double ba
 void IntervalAccumulator::addFootholdSample(long long stance_id,
                                             const std::shared_ptr<const factors::StanceSinkage>& sinkage,
                                             const factors::FootholdFactorOptions& options, const Vec3& p_b_foot,
-                                            const Vec3& rolling, std::size_t force_index) {
+                                            const Vec3& rolling, std::size_t force_index,
+                                            double sigma_xy_scale) {
   auto& f = footholds_[stance_id];
   if (!f) {
     f = std::make_unique<factors::FootholdFactor>(options, sinkage, pre_options_->g_w, pre_->biasGyroLin(),
                                                   pre_->biasAccLin());
     f->reserve(16);
   }
-  f->addSample(pre_->deltaTime(), pre_->deltas(), p_b_foot, rolling, force_index);
+  f->addSample(pre_->deltaTime(), pre_->deltas(), p_b_foot, rolling, force_index, sigma_xy_scale);
 }
 
 factors::NavBiasState IntervalAccumulator::predict(const factors::NavBiasState& x_i) const {

@@ -42,6 +42,9 @@ void SmootherOptions::validate() const {
   terrain.foothold.validate();
   positive(terrain.still_sinkage_m, "terrain.still_sinkage_m");
   positive(terrain.still_speed_mps, "terrain.still_speed_mps");
+  if (!(std::isfinite(terrain.foothold_sigma_xy_per_sinkage) && terrain.foothold_sigma_xy_per_sinkage >= 0.0))
+    bad("terrain.foothold_sigma_xy_per_sinkage must be a finite number >= 0, got " +
+        std::to_string(terrain.foothold_sigma_xy_per_sinkage));
   positive(terrain.walk_sigma_log_k, "terrain.walk_sigma_log_k");
   positive(terrain.walk_sigma_log_c, "terrain.walk_sigma_log_c");
   positive(terrain.walk_loss_scale, "terrain.walk_loss_scale");
@@ -104,6 +107,8 @@ std::vector<config::OptionEntry> smootherOptionsSchema(SmootherOptions& o) {
                                      field("foothold_loss_scale", &o.terrain.foothold.loss_scale, "[sigma]"),
                                      field("still_sinkage_m", &o.terrain.still_sinkage_m,
                                            "[m] leg-velocity samples weighted by 1 / (1 + (static sinkage / this)^2)"),
+                                     field("foothold_sigma_xy_per_sinkage", &o.terrain.foothold_sigma_xy_per_sinkage,
+                                           "[-] contact-point horizontal sigma = foothold_sigma_m + this * static sinkage"),
                                      field("still_speed_mps", &o.terrain.still_speed_mps,
                                            "[m/s] and by 1 / (1 + (vertical leg-vs-IMU velocity / this)^2)"),
                                      field("walk_sigma_log_k", &o.terrain.walk_sigma_log_k,

@@ -598,7 +598,18 @@ void FactorGraphSmoother::terrainStage(const legged::LeggedSample& in, const Nav
           }
           const Vec3& rolling = st->rolling.update(est.R_w_b * kin_.footRotation(l),
                                                    legged::rollingRadius(model_->leg(l).foot_radius, d));
-          interval_.addFootholdSample(st->id, st->sinkage, o.foothold, kin_.footPosition(l), rolling, n);
+          // Ground that gives vertically gives sideways too: the horizontal sigma grows with the
+          // law's static sinkage under the current load (options.hpp).
+          double sigma_xy_scale = 1.0;
+          if (st->block != nullptr) {
+            legged::ComplianceParams theta;
+            theta.log_k = st->block[factors::kStanceLogK];
+            theta.log_c = st->block[factors::kStanceLogC];
+            sigma_xy_scale += o.foothold_sigma_xy_per_sinkage *
+                              legged::staticSinkage(force_z, theta, o.compliance).d / o.foothold.sigma_m;
+          }
+          interval_.addFootholdSample(st->id, st->sinkage, o.foothold, kin_.footPosition(l), rolling, n,
+                                      sigma_xy_scale);
         }
       }
       if (st->block != nullptr) {

@@ -52,8 +52,10 @@ TEST(TerrainFactors, StanceSinkageBinsTheForceAtTheLawsStep) {
   EXPECT_DOUBLE_EQ(s.at(3, th).dd_dlogc, d.dd_dlogc);
 }
 
-/// A foothold factor with four samples of a 40 ms interval on the analytic trajectory.
+/// A foothold factor with four samples of a 40 ms interval on the analytic trajectory; the last
+/// two with their horizontal sigma widened 2.5 times.
 struct FootholdCase {
+  static constexpr double kXyScale = 2.5;
   PreintegrationOptions options;
   std::shared_ptr<StanceSinkage> sinkage;
   std::unique_ptr<FootholdFactor> make(const FootholdFactorOptions& fo) const {
@@ -67,7 +69,7 @@ struct FootholdCase {
       pre.integrate(m.gyro, m.acc, Vec3::Zero(), 1e-3);
       if (k % 10 == 9)
         factor->addSample(pre.deltaTime(), pre.deltas(), Vec3(0.3, 0.2, -0.6) + randomVec(rng, 0.05),
-                          randomVec(rng, 0.005), bin += 7);
+                          randomVec(rng, 0.005), bin += 7, k >= 20 ? kXyScale : 1.0);
     }
     factor->finalize();
     return factor;
@@ -121,6 +123,31 @@ TEST(TerrainFactors, FootholdFactorJacobiansOnRandomPoints) {
     // The compliance columns are real: the sinkage depends on theta.
     EXPECT_GT(Js.col(kStanceLogK).norm(), 1e-3);
     EXPECT_GT(Js.col(kStanceLogC).norm(), 1e-4);
+  }
+}
+
+TEST(TerrainFactors, FootholdFactorWhitensEachSamplesHorizontalAxesWithItsOwnSigma) {
+  // Residual = e_k / sigma on z; on x and y e_k / (sigma scale_k): 1 for the first two samples,
+  // FootholdCase::kXyScale for the last two.
+  const FootholdCase c;
+  FootholdFactorOptions fo;
+  fo.loss = RobustLoss::kNone;
+  fo.sigma_m = 0.02;
+  const auto factor = c.make(fo);
+  std::mt19937 rng(3);
+  double xi[kStateSize], s[kStanceSize];
+  randomPoint(rng, false, xi, s);
+  Eigen::VectorXd r(12), e(12);
+  const double* p[] = {xi, s};
+  ASSERT_TRUE(factor->Evaluate(p, r.data(), nullptr));
+  factor->evaluateTangent(xi, s, e.data(), nullptr, nullptr);
+  for (int k = 0; k < 4; ++k) {
+    const double scale = k >= 2 ? FootholdCase::kXyScale : 1.0;
+    for (int a = 0; a < 3; ++a) {
+      const double sigma = a < 2 ? fo.sigma_m * scale : fo.sigma_m;
+      EXPECT_NEAR(r(3 * k + a), e(3 * k + a) / sigma, 1e-12 * std::abs(e(3 * k + a) / sigma) + 1e-15)
+          << "sample " << k << " axis " << a;
+    }
   }
 }
 

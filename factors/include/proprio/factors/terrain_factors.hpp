@@ -104,14 +104,16 @@ class FootholdFactor final : public ceres::CostFunction {
     Vec3 p_b_foot;  ///< FK of the sample's joint angles [m]
     Vec3 rolling;   ///< o_k: the foot centre's rolling since touchdown, world [m]
     std::size_t n;  ///< the stance's force bin that ends at this sample
+    double sigma_xy_scale;  ///< the horizontal axes' sigma is options.sigma_m times this (>= 1)
   };
 
   FootholdFactor(const FootholdFactorOptions& options, std::shared_ptr<const StanceSinkage> sinkage, const Vec3& g_w,
                  const Vec3& b_g_lin, const Vec3& b_a_lin);
   void reserve(std::size_t n) { samples_.reserve(n); }
   /// Adds a sample; call finalize() once after the last one (sets the residual count).
+  /// sigma_xy_scale >= 1 widens the horizontal sigma of this sample (ground that gives sideways).
   void addSample(double tau, const PreintegratedDeltas& d, const Vec3& p_b_foot, const Vec3& rolling,
-                 std::size_t force_index);
+                 std::size_t force_index, double sigma_xy_scale = 1.0);
   void finalize();
   std::size_t numSamples() const { return samples_.size(); }
   /// Parameter blocks: keyframe i (16), stance (5).

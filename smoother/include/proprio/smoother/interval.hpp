@@ -34,10 +34,11 @@ class IntervalAccumulator {
   void addLegSample(const Vec3& v_b, double weight, double base_weight);
 
   /// A contact-point sample of stance `stance_id` at the interval's current end: the foot's FK
-  /// p_b_foot [m], its rolling since touchdown (world) [m] and the sample's force bin.
+  /// p_b_foot [m], its rolling since touchdown (world) [m], the sample's force bin and the scale
+  /// of its horizontal sigma (FootholdFactor::addSample).
   void addFootholdSample(long long stance_id, const std::shared_ptr<const factors::StanceSinkage>& sinkage,
                          const factors::FootholdFactorOptions& options, const Vec3& p_b_foot, const Vec3& rolling,
-                         std::size_t force_index);
+                         std::size_t force_index, double sigma_xy_scale = 1.0);
 
   /// The state at the interval's current end predicted from x_i (biases held).
   factors::NavBiasState predict(const factors::NavBiasState& x_i) const;

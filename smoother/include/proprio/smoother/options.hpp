@@ -93,6 +93,10 @@ struct SmootherOptions {
     /// and the IMU-predicted one: a foot sinking into ground whose law is not learnt yet (the first
     /// stances on foam) reads as the base rising at the sink rate [m/s], > 0.
     double still_speed_mps = 0.05;
+    /// The contact-point samples' horizontal sigma grows with the law's static sinkage:
+    /// sigma_xy = foothold.sigma_m + this * d_static. A foot sunk into soft ground moves sideways
+    /// with it (shear, not modelled); on rigid ground (1 mm) nearly sigma_m [-], >= 0.
+    double foothold_sigma_xy_per_sinkage = 0.0;
     double walk_sigma_log_k = 0.2;   ///< random walk of log k from stance to stance [-], > 0
     double walk_sigma_log_c = 0.3;   ///< of log c [-], > 0
     double walk_loss_scale = 2.0;    ///< Cauchy scale of the walk [sigma] (the terrain may change), > 0
