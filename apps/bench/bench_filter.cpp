@@ -48,8 +48,8 @@ ImuExtrinsics mountOf(const data::Dataset& ds) {
 // one long, increasing stream.
 void filterUpdate(benchmark::State& state, bool terrain) {
   Log& log = trotLog();
-  filter::FilterOptions options;
-  options.terrain.enabled = terrain;
+  // The registered estimators' options: the paper's filter, or filter_terrain's defaults.
+  const filter::FilterOptions options = terrain ? filter::FilterOptions::terrainAware() : filter::FilterOptions{};
   filter::ProprioFilter f(log.dataset.robot, mountOf(log.dataset), options);
   const double span = log.inputs.back().t - log.inputs.front().t + 1e-3;
   std::size_t k = 0;

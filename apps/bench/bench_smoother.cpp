@@ -52,12 +52,11 @@ double runOnce(const data::Dataset& ds, const smoother::SmootherOptions& o, long
 }
 
 /// The options of the registered estimators: the smoothers, and their terrain-aware variants
-/// (10 Hz keyframes, apps/proprio/est_smoother.cpp).
+/// (SmootherOptions::terrainAware).
 smoother::SmootherOptions optionsOf(smoother::Mode mode, bool terrain) {
+  if (terrain) return smoother::SmootherOptions::terrainAware(mode);
   smoother::SmootherOptions o;
   o.mode = mode;
-  o.terrain.enabled = terrain;
-  if (terrain) o.keyframe_rate_hz = 10.0;
   return o;
 }
 

@@ -12,12 +12,7 @@ namespace proprio::cli {
 namespace {
 
 filter::FilterOptions defaultsFor(bool terrain) {
-  filter::FilterOptions o;
-  o.terrain.enabled = terrain;
-  // The terrain-aware variant reads the GRF with the legs' inertia removed (legged/contact.hpp):
-  // its compliance law takes the load as an input. The paper's filter keeps the paper's h.
-  o.contact.inertia = terrain;
-  return o;
+  return terrain ? filter::FilterOptions::terrainAware() : filter::FilterOptions{};
 }
 
 std::unique_ptr<legged::Estimator> makeFilter(bool terrain, const data::DatasetHead& ds, const YAML::Node& section,

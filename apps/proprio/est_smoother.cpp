@@ -15,14 +15,9 @@ namespace {
 using smoother::Mode;
 
 smoother::SmootherOptions defaultsFor(Mode mode, bool terrain) {
+  if (terrain) return smoother::SmootherOptions::terrainAware(mode);
   smoother::SmootherOptions o;
   o.mode = mode;
-  o.terrain.enabled = terrain;
-  // The terrain-aware smoothers keyframe at 10 Hz: the contact points tie the states together
-  // well enough, and the stance variables make each keyframe's solve dearer (docs/terrain.md).
-  if (terrain) o.keyframe_rate_hz = 10.0;
-  // The load drives the compliance law: the GRF with the legs' inertia removed (legged/contact.hpp).
-  o.contact.inertia = terrain;
   return o;
 }
 

@@ -19,6 +19,13 @@ using legged::lowPassGain;
 constexpr int kMinReferenceSamples = 10;
 }  // namespace
 
+FilterOptions FilterOptions::terrainAware() {
+  FilterOptions o;
+  o.terrain.enabled = true;
+  o.contact.inertia = true;
+  return o;
+}
+
 void FilterOptions::validate() const {
   require(gravity_w.allFinite() && gravity_w.norm() > 0.0, "gravity_w must be a finite non-zero vector [m/s^2]");
   require(std::isfinite(max_dt) && max_dt > 0.0, "max_dt must be > 0 [s]");

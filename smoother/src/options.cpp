@@ -16,6 +16,15 @@ void positive(double v, const char* name) {
 }
 }  // namespace
 
+SmootherOptions SmootherOptions::terrainAware(Mode mode) {
+  SmootherOptions o;
+  o.mode = mode;
+  o.terrain.enabled = true;
+  o.keyframe_rate_hz = 10.0;
+  o.contact.inertia = true;
+  return o;
+}
+
 void SmootherOptions::validate() const {
   if (!gravity_w.allFinite() || gravity_w.norm() <= 0.0) bad("gravity_w must be finite and non-zero");
   positive(keyframe_rate_hz, "keyframe_rate_hz");

@@ -72,8 +72,7 @@ TEST(ProprioFilterAlloc, TerrainAwareUpdateDoesNotAllocate) {
   ImuExtrinsics mount;
   mount.R_b_imu = rotationFromRollPitchYaw(M_PI, 0.0, M_PI / 4);
   mount.p_b_imu = Vec3(0.316, 0.0, 0.089);
-  FilterOptions o;
-  o.terrain.enabled = true;
+  const FilterOptions o = FilterOptions::terrainAware();  // filter_terrain's defaults (inertia on)
   ProprioFilter f(model, mount, o);
   const Eigen::VectorXd q = test::nominalStance(*model);
   const Eigen::VectorXd qd = Eigen::VectorXd::Zero(model->numJoints());

@@ -72,6 +72,11 @@ struct FilterOptions {
 
   /// Throws InputError(kBadOption) naming the field.
   void validate() const;
+
+  /// The defaults of the terrain-aware variant (`filter_terrain`): terrain.enabled, and the GRF with
+  /// the legs' inertia removed (contact.inertia), since its compliance law takes the load as an
+  /// input. The default-constructed options are the paper's filter.
+  static FilterOptions terrainAware();
 };
 
 /// Counters over the run (rejected measurements are counted, never silently dropped).

@@ -117,6 +117,12 @@ struct SmootherOptions {
 
   /// Throws InputError(kBadOption) naming the field.
   void validate() const;
+
+  /// The defaults of the terrain-aware variants (`smoother_terrain`, `batch_terrain`) in `mode`:
+  /// terrain.enabled; 10 Hz keyframes (the contact points tie the states together well enough,
+  /// and the stance variables make each keyframe's solve dearer); the GRF with the legs' inertia
+  /// removed (contact.inertia), the compliance law's load (docs/terrain.md).
+  static SmootherOptions terrainAware(Mode mode);
 };
 
 /// Every configuration key of SmootherOptions (core/option_schema.hpp).
