@@ -21,6 +21,12 @@ std::string_view errorKindName(ErrorKind kind) {
     case ErrorKind::kMissingJoint: return "missing-joint";
     case ErrorKind::kBadRobot: return "bad-robot";
     case ErrorKind::kBadOption: return "bad-option";
+    case ErrorKind::kNotABag: return "not-a-bag";
+    case ErrorKind::kTruncated: return "truncated";
+    case ErrorKind::kBadRecord: return "bad-record";
+    case ErrorKind::kUnsupportedCompression: return "unsupported-compression";
+    case ErrorKind::kBadDefinition: return "bad-definition";
+    case ErrorKind::kBadFieldPath: return "bad-field-path";
   }
   return "unknown";
 }

@@ -147,7 +147,9 @@ TEST(InputErrorFormat, EveryKindHasADistinctName) {
                              ErrorKind::kUnknownColumn, ErrorKind::kDuplicateColumn,   ErrorKind::kFieldCount,
                              ErrorKind::kMissingKey,   ErrorKind::kBadValue,           ErrorKind::kBadYaml,
                              ErrorKind::kUnsupportedVersion, ErrorKind::kUnknownJoint, ErrorKind::kMissingJoint,
-                             ErrorKind::kBadRobot,     ErrorKind::kBadOption};
+                             ErrorKind::kBadRobot,     ErrorKind::kBadOption,          ErrorKind::kNotABag,
+                             ErrorKind::kTruncated,    ErrorKind::kBadRecord,  ErrorKind::kUnsupportedCompression,
+                             ErrorKind::kBadDefinition, ErrorKind::kBadFieldPath};
   std::set<std::string> names;
   for (ErrorKind k : kinds) {
     const std::string n(errorKindName(k));

@@ -1,7 +1,9 @@
 // Errors for bad user input (files, configuration). Programmer errors are assertions instead.
 //
 // Every InputError names the file, the 1-based line and column (0 when the position does not
-// apply, e.g. a missing file) and says what was expected. Libraries throw it; the CLI catches it,
+// apply, e.g. a missing file) and says what was expected. Binary files (ROS bags) have no lines:
+// their errors give the byte offset as the line (0 beyond 2^31) and say "byte offset N" in the
+// message. Libraries throw it; the CLI catches it,
 // prints `file:line:column: error: message` and exits with code 2.
 #pragma once
 
@@ -29,6 +31,13 @@ enum class ErrorKind {
   kMissingJoint,        ///< a URDF joint without a column
   kBadRobot,            ///< a URDF or robot config that does not give a usable model
   kBadOption,           ///< an options struct that fails validation
+  // Binary files (ROS bags): the position is the byte offset, given as the line (see below).
+  kNotABag,                ///< a file without the ROS bag 2.0 magic
+  kTruncated,              ///< a binary file that ends inside a record or before its index
+  kBadRecord,              ///< a binary record or serialized message that does not decode
+  kUnsupportedCompression, ///< a bag chunk compressed with a method this build does not read
+  kBadDefinition,          ///< a ROS message definition that does not parse or resolve
+  kBadFieldPath,           ///< a field path (e.g. `motorState[2].q`) that the message type lacks
 };
 
 /// Short stable name of an error kind, e.g. "bad-number" (used in messages and tests).
