@@ -81,17 +81,18 @@ function(proprio_library)
   set_target_properties(proprio_${PL_NAME} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 
-# proprio_test(NAME <name> SOURCES ... DEPS ... [TIMEOUT s] [LABELS ...]): one GoogleTest binary,
-# registered with CTest test by test.
+# proprio_test(NAME <name> SOURCES ... DEPS ... [TIMEOUT s] [LABELS ...] [PROPERTIES key value ...]):
+# one GoogleTest binary, registered with CTest test by test (PROPERTIES are added to every test,
+# e.g. FIXTURES_REQUIRED).
 function(proprio_test)
-  cmake_parse_arguments(PT "" "NAME;TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(PT "" "NAME;TIMEOUT" "SOURCES;DEPS;LABELS;PROPERTIES" ${ARGN})
   if(NOT PT_TIMEOUT)
     set(PT_TIMEOUT 300)
   endif()
   add_executable(${PT_NAME} ${PT_SOURCES})
   target_link_libraries(${PT_NAME} PRIVATE ${PT_DEPS} GTest::gtest GTest::gtest_main proprio_build_flags)
   target_compile_definitions(${PT_NAME} PRIVATE PROPRIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${PT_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${PT_TIMEOUT} LABELS "${PT_LABELS}")
+  gtest_discover_tests(${PT_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${PT_TIMEOUT} LABELS "${PT_LABELS}" ${PT_PROPERTIES})
 endfunction()
 
 # Where the shipped robots live, compiled into the loader so `--robot hyq` works from any directory.

@@ -22,8 +22,9 @@ JOBS="${PROPRIO_JOBS:-$(nproc 2>/dev/null || echo 2)}"
 PACKAGES=(g++ cmake ninja-build pkg-config
   libeigen3-dev libceres-dev libsuitesparse-dev liburdfdom-dev liburdfdom-headers-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev
-  python3 python3-numpy python3-matplotlib python3-nbformat python3-nbconvert)
+  libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev liblz4-dev libbz2-dev
+  python3 python3-numpy python3-matplotlib python3-nbformat python3-nbconvert
+  python3-rosbag python3-genpy python3-std-msgs python3-sensor-msgs python3-geometry-msgs python3-nav-msgs)
 
 log() { printf '[proprio] %s\n' "$*" >&2; }
 

@@ -14,8 +14,9 @@ proprio_library(NAME datasets
     src/stream.cpp
   DEPS proprio::legged)
 
-# The simulator (proprio::sim) and the evaluation tools (proprio::eval) live in sub-folders.
-foreach(sub sim eval)
+# The simulator (proprio::sim), the evaluation tools (proprio::eval) and the ROS bag reader
+# (proprio::bag) live in sub-folders.
+foreach(sub sim eval bag)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()
