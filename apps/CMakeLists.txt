@@ -2,7 +2,7 @@
 file(GLOB proprio_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/proprio/*.cpp)
 add_executable(proprio ${proprio_cli_sources})
 target_link_libraries(proprio PRIVATE proprio::core proprio::datasets CLI11::CLI11 nlohmann_json::nlohmann_json proprio_build_flags)
-foreach(lib filter factors smoother sim eval)
+foreach(lib filter factors smoother sim eval bag)
   if(TARGET proprio::${lib})
     target_link_libraries(proprio PRIVATE proprio::${lib})
     string(TOUPPER ${lib} LIB)

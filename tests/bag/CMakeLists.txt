@@ -1,5 +1,5 @@
 # proprio::bag: bags written at test time by make_bags.py (Debian's python3-rosbag and message
-# packages, genpy for a custom type), read and decoded; malformed bags.
+# packages, genpy for a custom type), read and decoded; malformed bags; the bag-info command.
 set(PROPRIO_TEST_BAG_DIR ${CMAKE_CURRENT_BINARY_DIR}/bags)
 add_test(NAME BagFiles.Generate
          COMMAND ${CMAKE_COMMAND} -E env /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/make_bags.py suite ${PROPRIO_TEST_BAG_DIR})
@@ -12,3 +12,13 @@ proprio_test(NAME test_bag
   PROPERTIES FIXTURES_REQUIRED proprio_bag_files)
 target_compile_definitions(test_bag PRIVATE PROPRIO_TEST_BAG_DIR="${PROPRIO_TEST_BAG_DIR}"
                                             PROPRIO_MAKE_BAGS="${CMAKE_CURRENT_SOURCE_DIR}/make_bags.py")
+
+proprio_test(NAME test_bag_cli
+  SOURCES test_bag_cli.cpp
+  DEPS proprio::bag proprio_test_helpers
+  TIMEOUT 120
+  PROPERTIES FIXTURES_REQUIRED proprio_bag_files)
+add_dependencies(test_bag_cli proprio)
+target_compile_definitions(test_bag_cli PRIVATE PROPRIO_CLI="$<TARGET_FILE:proprio>"
+                                                PROPRIO_TEST_BAG_DIR="${PROPRIO_TEST_BAG_DIR}"
+                                                PROPRIO_MAKE_BAGS="${CMAKE_CURRENT_SOURCE_DIR}/make_bags.py")

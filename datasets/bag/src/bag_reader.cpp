@@ -219,7 +219,7 @@ BagReader& BagReader::operator=(BagReader&& other) noexcept {
 void BagReader::readAt(uint64_t offset, void* out, uint64_t size, const char* what) const {
   if (offset > file_size_ || size > file_size_ - offset)
     failAt(ErrorKind::kTruncated, path_, offset,
-           std::string("the file (") + std::to_string(file_size_) + " bytes) ends inside the " + what);
+           std::string("truncated bag: the file (") + std::to_string(file_size_) + " bytes) ends inside the " + what);
   auto* p = static_cast<uint8_t*>(out);
   uint64_t done = 0;
   while (done < size) {
@@ -244,7 +244,7 @@ FileRecord readFileRecord(const std::string& path, uint64_t offset, uint64_t fil
   const uint32_t header_len = u32(len);
   if (header_len > file_size - offset - 4)
     failAt(ErrorKind::kTruncated, path, offset,
-           "the file ends inside a record header of " + std::to_string(header_len) + " bytes");
+           "truncated bag: the file ends inside a record header of " + std::to_string(header_len) + " bytes");
   r.header.resize(header_len);
   read(offset + 4, r.header.data(), header_len, "record header");
   read(offset + 4 + header_len, len, 4, "record data length");
@@ -252,7 +252,7 @@ FileRecord readFileRecord(const std::string& path, uint64_t offset, uint64_t fil
   r.data_size = u32(len);
   if (r.data_size > file_size - r.data_offset)
     failAt(ErrorKind::kTruncated, path, offset,
-           "the file ends inside the record's data (" + std::to_string(r.data_size) + " bytes from byte offset " +
+           "truncated bag: the file ends inside the record's data (" + std::to_string(r.data_size) + " bytes from byte offset " +
                std::to_string(r.data_offset) + ", the file has " + std::to_string(file_size) + ")");
   return r;
 }

@@ -281,9 +281,11 @@ class Parser {
         f.spec.message = resolve(*dep, out, f.line, f.column);
         element_min = out[static_cast<size_t>(f.spec.message)].min_size;
       }
+      // Saturated at kMaxMinSize (no message is that large), so that nesting cannot overflow.
       if (f.spec.array == ArrayKind::kVariable) min_size += 4;
-      else if (f.spec.array == ArrayKind::kFixed) min_size += element_min * f.spec.fixed_size;
+      else if (f.spec.array == ArrayKind::kFixed) min_size += std::min(element_min * f.spec.fixed_size, kMaxMinSize);
       else min_size += element_min;
+      min_size = std::min(min_size, kMaxMinSize);
       fields.push_back(std::move(f.spec));
     }
     out[static_cast<size_t>(index)].fields = std::move(fields);
@@ -292,6 +294,7 @@ class Parser {
   }
 
   static constexpr uint64_t kVisiting = ~uint64_t{0};
+  static constexpr uint64_t kMaxMinSize = uint64_t{1} << 36;
 
   std::string_view root_type_;
   std::string_view definition_;

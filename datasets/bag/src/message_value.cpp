@@ -116,12 +116,12 @@ class Decoder {
       count = load<uint32_t>(take(4, in, f));
       // Every element takes at least one byte here (empty messages count as one), so a corrupt
       // length cannot make the loop below run longer than the data.
-      if (count * std::max<uint64_t>(element_min, 1) > left())
+      if (count > left() / std::max<uint64_t>(element_min, 1))
         fail(at, "array '" + f.name + "' of " + in.name + " claims " + std::to_string(count) + " elements of at least " +
                      std::to_string(element_min) + " bytes, " + std::to_string(left()) + " bytes left");
-    } else if (count * element_min > left()) {
+    } else if (element_min > 0 && count > left() / element_min) {
       fail(pos_, "fixed array '" + f.name + "[" + std::to_string(count) + "]' of " + in.name + " needs at least " +
-                     std::to_string(count * element_min) + " bytes, " + std::to_string(left()) + " left (truncated message)");
+                     std::to_string(count) + " x " + std::to_string(element_min) + " bytes, " + std::to_string(left()) + " left (truncated message)");
     }
     if (isPackable(f.type)) {
       const uint8_t* p = take(count * primitiveSize(f.type), in, f);
