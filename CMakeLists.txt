@@ -92,7 +92,13 @@ function(proprio_test)
   add_executable(${PT_NAME} ${PT_SOURCES})
   target_link_libraries(${PT_NAME} PRIVATE ${PT_DEPS} GTest::gtest GTest::gtest_main proprio_build_flags)
   target_compile_definitions(${PT_NAME} PRIVATE PROPRIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${PT_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${PT_TIMEOUT} LABELS "${PT_LABELS}" ${PT_PROPERTIES})
+  # An empty LABELS value would be dropped on the way to set_tests_properties and shift the
+  # key/value pairs after it: LABELS only when there are labels.
+  set(pt_properties TIMEOUT ${PT_TIMEOUT})
+  if(PT_LABELS)
+    list(APPEND pt_properties LABELS "${PT_LABELS}")
+  endif()
+  gtest_discover_tests(${PT_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES ${pt_properties} ${PT_PROPERTIES})
 endfunction()
 
 # Where the shipped robots live, compiled into the loader so `--robot hyq` works from any directory.

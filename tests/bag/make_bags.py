@@ -15,6 +15,7 @@
 import io
 import json
 import math
+import os
 import sys
 
 import genpy
@@ -239,11 +240,13 @@ def suite_messages():
 
 def write_suite(out_dir):
     msgs = suite_messages()
+    os.makedirs(out_dir, exist_ok=True)
     for compression in ("none", "bz2", "lz4"):
-        with rosbag.Bag("%s/basic_%s.bag" % (out_dir, compression), "w", compression=compression,
-                        chunk_threshold=4096) as bag:
+        path = "%s/basic_%s.bag" % (out_dir, compression)
+        with rosbag.Bag(path + ".tmp", "w", compression=compression, chunk_threshold=4096) as bag:
             for topic, t_ns, m in msgs:
                 bag.write(topic, m, t=stamp(t_ns))
+        os.replace(path + ".tmp", path)
     order = sorted(range(len(msgs)), key=lambda k: (msgs[k][1], k))
     expected = []
     for k in order:
@@ -252,8 +255,9 @@ def write_suite(out_dir):
         flatten(roundtrip(m), "", leaves)
         expected.append({"topic": topic, "type": m._type, "time": [t_ns // 10 ** 9, t_ns % 10 ** 9],
                          "fields": leaves})
-    with open("%s/expected.json" % out_dir, "w") as f:
+    with open("%s/expected.json.tmp" % out_dir, "w") as f:
         json.dump(expected, f)
+    os.replace("%s/expected.json.tmp" % out_dir, "%s/expected.json" % out_dir)
 
 
 def write_bench(path, seconds, compression):
