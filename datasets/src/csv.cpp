@@ -309,10 +309,13 @@ void CsvFile::parseHeader() {
   if (!eol) eol = end;
   const char* line_end = eol;
   if (line_end > begin && line_end[-1] == '\r') --line_end;
-  if (line_end == begin)
+  // A UTF-8 byte-order mark (what some spreadsheet exports write first) is not part of the first
+  // column's name; columns keep their byte positions in the line.
+  const char* p = begin;
+  if (line_end - begin >= 3 && std::memcmp(begin, "\xEF\xBB\xBF", 3) == 0) p += 3;
+  if (line_end == p)
     throw InputError(ErrorKind::kEmptyFile, name_, 1, 1, "empty file: expected a header line of column names");
   std::unordered_set<std::string_view> seen;
-  const char* p = begin;
   while (true) {
     const char* e = p;
     while (e < line_end && *e != ',') ++e;

@@ -131,9 +131,12 @@ std::vector<std::string> corpusTexts() {
 }  // namespace
 
 TEST(Csv, ParsesRowsAndLineEndings) {
-  for (const std::string text : {"t,a,b\n0,1.5,-2\n1,2e-3,7\n", "t,a,b\r\n0,1.5,-2\r\n1,2e-3,7\r\n", "t,a,b\n0,1.5,-2\n1,2e-3,7"}) {
+  // The last text starts with a UTF-8 byte-order mark: it is not part of the first column's name.
+  for (const std::string text : {"t,a,b\n0,1.5,-2\n1,2e-3,7\n", "t,a,b\r\n0,1.5,-2\r\n1,2e-3,7\r\n", "t,a,b\n0,1.5,-2\n1,2e-3,7",
+                                 "\xEF\xBB\xBFt,a,b\r\n0,1.5,-2\r\n1,2e-3,7\r\n"}) {
     CsvFile f = CsvFile::fromString(text, "x.csv");
     ASSERT_EQ(f.numColumns(), 3);
+    EXPECT_EQ(f.columns()[0], "t");
     EXPECT_EQ(f.columns()[2], "b");
     EXPECT_EQ(f.columnIndex("a"), 1);
     EXPECT_EQ(f.columnIndex("z"), -1);
@@ -262,6 +265,7 @@ TEST(Csv, StreamedReadEqualsTheWholeFileParse) {
   texts.push_back("\n");     // no header
   texts.push_back("t,a\n");  // header only
   texts.push_back("t,a\n0," + std::string(300, '1') + "\n1,2\n");  // a line longer than the buffer
+  texts.push_back("\xEF\xBB\xBFt,a\n0,1\n1,2\n");                       // a byte-order mark
   const auto dir = test::tempDir("csv_stream");
   std::filesystem::create_directories(dir);
   for (const auto& text : texts) {
