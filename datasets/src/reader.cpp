@@ -204,6 +204,29 @@ std::vector<CsvFile::ColumnSink> imuSinks(const CsvFile& csv, const ImuColumns& 
   return sinks;
 }
 
+void checkTimeUnit(const double* t, std::size_t n, const CsvFile& csv, int time_column) {
+  n = std::min<std::size_t>(n, 1001);
+  if (n < 2) return;
+  std::vector<double> dt(n - 1);
+  for (std::size_t k = 1; k < n; ++k) dt[k - 1] = t[k] - t[k - 1];
+  std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
+  const double step = dt[dt.size() / 2];
+  if (step >= 1e-5 && step <= 1.0) return;
+  std::string unit;
+  if (step >= 1e4)
+    unit = "the time stamps look like nanoseconds";
+  else if (step >= 10.0)
+    unit = "the time stamps look like microseconds";
+  else if (step > 1.0)
+    unit = "the time stamps look like milliseconds";
+  else
+    unit = "check the time unit";
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "median time step %.6g over the first %zu rows: %.6g Hz", step, n, 1.0 / step);
+  throw InputError(ErrorKind::kBadValue, csv.name(), 3, csv.headerPosition(time_column),
+                   std::string(buf) + ", outside 1 Hz .. 100 kHz; " + unit + " (t is in seconds)");
+}
+
 ImuStream readImu(const fs::path& path, int threads) {
   CsvFile csv = CsvFile::open(path);
   const ImuColumns c = imuColumns(csv);
@@ -213,6 +236,7 @@ ImuStream readImu(const fs::path& path, int threads) {
   imu.gyro.resize(n);
   imu.acc.resize(n);
   csv.parseRowsInto(c.t, imuSinks(csv, c, imu.t.data(), imu.gyro.data(), imu.acc.data()), threads);
+  checkTimeUnit(imu.t.data(), imu.t.size(), csv, c.t);
   return imu;
 }
 
@@ -283,6 +307,7 @@ JointStream readJoints(const fs::path& path, const RobotModel& robot, int thread
   js.qd.resize(nj, static_cast<Eigen::Index>(n));
   js.tau.resize(nj, static_cast<Eigen::Index>(n));
   csv.parseRowsInto(jc.t, jointSinks(csv, jc, js.t.data(), js.q.data(), js.qd.data(), js.tau.data()), threads);
+  checkTimeUnit(js.t.data(), js.t.size(), csv, jc.t);
   return js;
 }
 

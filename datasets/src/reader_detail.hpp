@@ -61,6 +61,12 @@ ContactColumns contactColumns(const CsvFile& csv, const RobotModel& robot);
 std::vector<CsvFile::ColumnSink> contactSinks(const CsvFile& csv, const ContactColumns& c, double* t, double* flags,
                                               double* force_w);
 
+/// The time stamps of a sensor stream are seconds: the median step of its first rows (t[0..n),
+/// up to 1001 used) must give a rate within 1 Hz .. 100 kHz. Otherwise InputError(kBadValue) at
+/// the second row's time field, naming the unit the stamps look like (nanoseconds, microseconds,
+/// milliseconds). Fewer than two rows: nothing to check.
+void checkTimeUnit(const double* t, std::size_t n, const CsvFile& csv, int time_column);
+
 ImuStream readImu(const std::filesystem::path& path, int threads = 1);
 JointStream readJoints(const std::filesystem::path& path, const RobotModel& robot, int threads = 1);
 GroundTruthStream readGroundTruth(const std::filesystem::path& path, int threads = 1);

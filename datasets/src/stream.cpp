@@ -76,7 +76,10 @@ class ImuFile {
   std::size_t read(ImuChunk& c) {
     c.rows = csv_.readRows(cols_.t, c.sinks, n_);
     if (c.rows > 0) {
-      if (rows_ == 0) first_t_ = c.t[0];
+      if (rows_ == 0) {
+        first_t_ = c.t[0];
+        detail::checkTimeUnit(c.t.data(), c.rows, csv_, cols_.t);  // the first chunk's steps
+      }
       last_t_ = c.t[c.rows - 1];
       rows_ += c.rows;
     }
@@ -114,9 +117,15 @@ class JointFile {
     c.tau.resize(nj_, n);
     c.sinks = detail::jointSinks(csv_, cols_, c.t.data(), c.q.data(), c.qd.data(), c.tau.data());
   }
-  std::size_t read(JointChunk& c) { return c.rows = csv_.readRows(cols_.t, c.sinks, n_); }
+  std::size_t read(JointChunk& c) {
+    c.rows = csv_.readRows(cols_.t, c.sinks, n_);
+    if (first_ && c.rows > 0) detail::checkTimeUnit(c.t.data(), c.rows, csv_, cols_.t);  // the first chunk's steps
+    first_ = first_ && c.rows == 0;
+    return c.rows;
+  }
 
  private:
+  bool first_ = true;
   CsvFile csv_;
   detail::JointColumns cols_;
   int nj_;

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <functional>
 #include <optional>
 #include <thread>
 
@@ -747,4 +748,50 @@ TEST(Dataset, BrokenTerrainParametersAreErrorsAtTheirNode) {
     }
     EXPECT_EQ(validateDataset(dir).size(), 1u) << c.to;
   }
+}
+
+TEST(Dataset, TimeStampsInAnotherUnitAreRefusedNamingIt) {
+  // 1 kHz stamps written in nanoseconds, microseconds or milliseconds give steps of 1e6, 1e3 and
+  // 1 "seconds" (rates of 1e-6 .. 1 Hz): refused at the second row's time field, with the unit
+  // they look like, by the whole-file reader and by the streaming reader alike. Seconds pass.
+  struct C {
+    double scale;
+    const char* file;
+    const char* unit;
+  };
+  for (const C& c : {C{1e9, "imu.csv", "nanoseconds"}, C{1e6, "joints.csv", "microseconds"},
+                     C{1e3 * 1.5, "imu.csv", "milliseconds"}}) {
+    SCOPED_TRACE(c.unit);
+    Dataset ds = smallDataset(40, 18, 5);
+    if (std::string(c.file) == "imu.csv")
+      for (double& t : ds.imu.t) t *= c.scale;
+    else
+      for (double& t : ds.joints.t) t *= c.scale;
+    const fs::path dir = tempDir(std::string("time_unit_") + c.unit);
+    writeDataset(ds, dir);
+    const auto expectRefused = [&](const char* what, const std::function<void()>& read) {
+      try {
+        read();
+        ADD_FAILURE() << "accepted stamps in " << c.unit << " (" << what << ")";
+      } catch (const InputError& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::kBadValue);
+        EXPECT_EQ(fs::path(e.file()).filename(), c.file);
+        EXPECT_EQ(e.line(), 3);
+        EXPECT_NE(e.message().find(c.unit), std::string::npos) << e.message();
+      }
+    };
+    expectRefused("whole file", [&] { readDataset(dir, 1); });
+    expectRefused("streamed", [&] {
+      SensorStream s(readDatasetHead(dir));
+      legged::LeggedSample f;
+      while (s.next(f)) {
+      }
+      s.finish();
+    });
+  }
+  EXPECT_NO_THROW(readDataset([] {
+    const fs::path dir = tempDir("time_unit_seconds");
+    writeDataset(smallDataset(40, 18, 5), dir);
+    return dir;
+  }()));
 }
