@@ -583,47 +583,41 @@ void FactorGraphSmoother::terrainStage(const legged::LeggedSample& in, const Nav
       const bool closed = st->sinkage->add(force_z, ts.touchdown ? 0.0 : in.t - last_force_t_[lu]);
       last_force_t_[lu] = in.t;
       const std::size_t n = st->sinkage->size() - 1;
+      // The stance's law as the graph has it now (none before its block is in the graph): the
+      // sinkage at this sample and the static sinkage under the current load.
+      const bool have_law = st->block != nullptr;
+      legged::ComplianceParams theta;
+      double d = 0.0, d_static = 0.0;
+      if (have_law) {
+        theta.log_k = st->block[factors::kStanceLogK];
+        theta.log_c = st->block[factors::kStanceLogC];
+        d = st->sinkage->at(n, theta).d;
+        d_static = legged::staticSinkage(force_z, theta, o.compliance).d;
+      }
       if (ts.contact) {
         st->t_last = in.t;
         st->load_sum += std::max(force_z, 0.0);
         ++st->contact_samples;
         if (closed) {
           // The foot's rolling, with the radius of a sphere sunk by the current estimate's sinkage.
-          double d = 0.0;
-          if (st->block != nullptr) {
-            legged::ComplianceParams theta;
-            theta.log_k = st->block[factors::kStanceLogK];
-            theta.log_c = st->block[factors::kStanceLogC];
-            d = st->sinkage->at(n, theta).d;
-          }
           const Vec3& rolling = st->rolling.update(est.R_w_b * kin_.footRotation(l),
                                                    legged::rollingRadius(model_->leg(l).foot_radius, d));
           // Ground that gives vertically gives sideways too: the horizontal sigma grows with the
           // law's static sinkage under the current load (options.hpp).
-          double sigma_xy_scale = 1.0;
-          if (st->block != nullptr) {
-            legged::ComplianceParams theta;
-            theta.log_k = st->block[factors::kStanceLogK];
-            theta.log_c = st->block[factors::kStanceLogC];
-            sigma_xy_scale += o.foothold_sigma_xy_per_sinkage *
-                              legged::staticSinkage(force_z, theta, o.compliance).d / o.foothold.sigma_m;
-          }
+          const double sigma_xy_scale = 1.0 + o.foothold_sigma_xy_per_sinkage * d_static / o.foothold.sigma_m;
           interval_.addFootholdSample(st->id, st->sinkage, o.foothold, kin_.footPosition(l), rolling, n,
                                       sigma_xy_scale);
         }
       }
-      if (st->block != nullptr) {
-        legged::ComplianceParams theta;
-        theta.log_k = st->block[factors::kStanceLogK];
-        theta.log_c = st->block[factors::kStanceLogC];
+      if (have_law) {
         le.stiffness = theta.k();
-        le.sinkage = st->sinkage->at(n, theta).d;
+        le.sinkage = d;
         le.foothold_w = Vec3(st->block[0], st->block[1], st->block[2]);
         // The leg-odometry velocity assumes the foot is still: it is where the ground barely gives
         // (the law's static sinkage under the current load is small: rigid ground, rubber pads),
         // not on soft ground (a foot sinking at ḋ reads as the base rising at ḋ). The velocity
         // sample is weighted by 1 / (1 + (d_static / d_still)^2).
-        const double z = legged::staticSinkage(force_z, theta, o.compliance).d / o.still_sinkage_m;
+        const double z = d_static / o.still_sinkage_m;
         still_[lu] = 1.0 / (1.0 + z * z);
       }
     }

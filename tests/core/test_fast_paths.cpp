@@ -28,6 +28,23 @@
 namespace proprio {
 namespace {
 
+/// The test robots with three-joint legs: HyQ's (axis-aligned joints), the hexapod's (rotated
+/// joint frames) and the fixed-joint chain's (rotated frames, a diagonal axis, lumped inertias).
+std::vector<RobotModel> threeJointRobots() {
+  std::vector<RobotModel> robots;
+  for (const auto& robot : {test::hexapod(), test::fixedJointLeg(), test::hyq()}) robots.push_back(robot.build());
+  return robots;
+}
+
+/// Every three-joint leg of `robots` (pointers into it).
+std::vector<const Leg*> threeJointLegs(const std::vector<RobotModel>& robots) {
+  std::vector<const Leg*> legs;
+  for (const RobotModel& m : robots)
+    for (const Leg& leg : m.legs())
+      if (leg.dof == 3) legs.push_back(&leg);
+  return legs;
+}
+
 Mat3 randomMat(std::mt19937& rng, double range) {
   std::uniform_real_distribution<double> u(-range, range);
   Mat3 M;
@@ -116,12 +133,8 @@ TEST(FastPaths, BiasTorquesFromKinematicsMatchLegBiasTorques) {
 TEST(FastPaths, ThreeJointPairMatchesGeneralKinematicsAndBiasTorques) {
   // Every three-joint leg: HyQ's (axis-aligned joints), the hexapod's (rotated joint frames) and
   // the fixed-joint chain's (rotated frames, a diagonal axis, lumped inertias).
-  std::vector<RobotModel> robots;
-  for (const auto& robot : {test::hexapod(), test::fixedJointLeg(), test::hyq()}) robots.push_back(robot.build());
-  std::vector<const Leg*> legs;
-  for (const RobotModel& m : robots)
-    for (const Leg& leg : m.legs())
-      if (leg.dof == 3) legs.push_back(&leg);
+  const std::vector<RobotModel> robots = threeJointRobots();
+  const std::vector<const Leg*> legs = threeJointLegs(robots);
   ASSERT_EQ(legs.size(), 11u);
   std::mt19937 rng(16);
   std::uniform_real_distribution<double> u(-1.5, 1.5);
@@ -192,12 +205,8 @@ TEST(FastPaths, ThreeJointPairInverseDynamicsMatchesTheGeneralRecursion) {
   // legs' inertia removed, legged/contact.hpp) by the pair path and by the one-leg paths, against
   // legInverseDynamics (no foot force) on every three-joint leg; with qdd = 0, domega = 0 and
   // f_b = -g_b it is the paper's h.
-  std::vector<RobotModel> robots;
-  for (const auto& robot : {test::hexapod(), test::fixedJointLeg(), test::hyq()}) robots.push_back(robot.build());
-  std::vector<const Leg*> legs;
-  for (const RobotModel& m : robots)
-    for (const Leg& leg : m.legs())
-      if (leg.dof == 3) legs.push_back(&leg);
+  const std::vector<RobotModel> robots = threeJointRobots();
+  const std::vector<const Leg*> legs = threeJointLegs(robots);
   std::mt19937 rng(17);
   std::uniform_real_distribution<double> u(-1.5, 1.5);
   auto random3 = [&](double scale) { return Vec3(scale * u(rng), scale * u(rng), scale * u(rng)); };

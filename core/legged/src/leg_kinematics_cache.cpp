@@ -55,14 +55,13 @@ Mat3 LegKinematicsCache::footRotation(int leg) const {
   return Mat3::Identity();
 }
 
-void LegKinematicsCache::updateDynamics(const LegVectorRef& qd, const LegVectorRef& tau, const Vec3& omega_b,
-                                        const Vec3& g_b) {
+template <class PairH, class LegH>
+void LegKinematicsCache::updateForces(const LegVectorRef& tau, PairH&& pair_h, LegH&& leg_h) {
   for (const Pair& pr : pairs_) {
     Slot& a = slots_[static_cast<std::size_t>(pr.leg_a)];
     Slot& b = slots_[static_cast<std::size_t>(pr.leg_b)];
     Vec3 h_a, h_b;
-    leg3PairBiasTorques(pr.constants, pr.fk, qd.segment<3>(a.first_joint), qd.segment<3>(b.first_joint), omega_b,
-                        g_b, h_a, h_b);
+    pair_h(pr, a, b, h_a, h_b);
     leg3PairGroundReactionForces(pr.fk, tau.segment<3>(a.first_joint), tau.segment<3>(b.first_joint), h_a, h_b, a.F,
                                  b.F);
     a.h = h_a;
@@ -71,31 +70,36 @@ void LegKinematicsCache::updateDynamics(const LegVectorRef& qd, const LegVectorR
   for (std::size_t k = 0; k < slots_.size(); ++k) {
     Slot& s = slots_[k];
     if (s.fast) continue;
-    legBiasTorquesFromKinematics(model_->legs()[k], ws_[k], qd.segment(s.first_joint, s.dof), omega_b, g_b, s.h);
+    leg_h(k, s);
     s.F = grfFromTorques(J_[k], tau.segment(s.first_joint, s.dof), s.h);
   }
 }
 
+void LegKinematicsCache::updateDynamics(const LegVectorRef& qd, const LegVectorRef& tau, const Vec3& omega_b,
+                                        const Vec3& g_b) {
+  updateForces(
+      tau,
+      [&](const Pair& pr, const Slot& a, const Slot& b, Vec3& h_a, Vec3& h_b) {
+        leg3PairBiasTorques(pr.constants, pr.fk, qd.segment<3>(a.first_joint), qd.segment<3>(b.first_joint), omega_b,
+                            g_b, h_a, h_b);
+      },
+      [&](std::size_t k, Slot& s) {
+        legBiasTorquesFromKinematics(model_->legs()[k], ws_[k], qd.segment(s.first_joint, s.dof), omega_b, g_b, s.h);
+      });
+}
+
 void LegKinematicsCache::updateDynamics(const LegVectorRef& qd, const LegVectorRef& qdd, const LegVectorRef& tau,
                                         const BaseMotion& base) {
-  for (const Pair& pr : pairs_) {
-    Slot& a = slots_[static_cast<std::size_t>(pr.leg_a)];
-    Slot& b = slots_[static_cast<std::size_t>(pr.leg_b)];
-    Vec3 h_a, h_b;
-    leg3PairInverseDynamics(pr.constants, pr.fk, qd.segment<3>(a.first_joint), qd.segment<3>(b.first_joint),
-                            qdd.segment<3>(a.first_joint), qdd.segment<3>(b.first_joint), base, h_a, h_b);
-    leg3PairGroundReactionForces(pr.fk, tau.segment<3>(a.first_joint), tau.segment<3>(b.first_joint), h_a, h_b, a.F,
-                                 b.F);
-    a.h = h_a;
-    b.h = h_b;
-  }
-  for (std::size_t k = 0; k < slots_.size(); ++k) {
-    Slot& s = slots_[k];
-    if (s.fast) continue;
-    legInverseDynamicsFromKinematics(model_->legs()[k], ws_[k], qd.segment(s.first_joint, s.dof),
-                                     qdd.segment(s.first_joint, s.dof), base, s.h);
-    s.F = grfFromTorques(J_[k], tau.segment(s.first_joint, s.dof), s.h);
-  }
+  updateForces(
+      tau,
+      [&](const Pair& pr, const Slot& a, const Slot& b, Vec3& h_a, Vec3& h_b) {
+        leg3PairInverseDynamics(pr.constants, pr.fk, qd.segment<3>(a.first_joint), qd.segment<3>(b.first_joint),
+                                qdd.segment<3>(a.first_joint), qdd.segment<3>(b.first_joint), base, h_a, h_b);
+      },
+      [&](std::size_t k, Slot& s) {
+        legInverseDynamicsFromKinematics(model_->legs()[k], ws_[k], qd.segment(s.first_joint, s.dof),
+                                         qdd.segment(s.first_joint, s.dof), base, s.h);
+      });
 }
 
 void LegKinematicsCache::updateBaseVelocities(const LegVectorRef& qd, const Vec3& omega_b) {

@@ -54,6 +54,11 @@ class LegKinematicsCache {
   const Vec3& baseVelocity(int leg) const { return slots_[static_cast<std::size_t>(leg)].v; }
 
  private:
+  /// Both updateDynamics(): h of every pair by pair_h(pair, a, b, h_a, h_b) and of every other leg
+  /// by leg_h(k, slot), then each leg's F from tau and h (defined in the .cpp, used only there).
+  template <class PairH, class LegH>
+  void updateForces(const LegVectorRef& tau, PairH&& pair_h, LegH&& leg_h);
+
   struct Slot {  ///< one leg
     int first_joint = 0;
     int dof = 0;
