@@ -45,6 +45,28 @@
 
 namespace {
 
+/// The faults an estimator's statistics report, as one sentence each (summary and run.json).
+std::vector<std::string> warningsOf(const nlohmann::json& st) {
+  std::vector<std::string> out;
+  const auto num = [&](const char* key) { return st.contains(key) && st[key].is_number() ? st[key].get<double>() : 0.0; };
+  char buf[256];
+  if (const double n = num("time_gaps"); n > 0) {
+    std::snprintf(buf, sizeof buf, "%.0f hole%s in the IMU stream (%.3f s in total, the longest %.3f s) held across, not integrated",
+                  n, n == 1 ? "" : "s", num("gap_time_s"), num("longest_gap_s"));
+    out.emplace_back(buf);
+  }
+  if (const double n = num("joint_gap_samples"); n > 0) {
+    std::snprintf(buf, sizeof buf, "%.0f samples inside holes of the joint stream: no contact or leg odometry from them", n);
+    out.emplace_back(buf);
+  }
+  if (const double n = num("rejected_samples"); n > 0) {
+    std::snprintf(buf, sizeof buf, "%.0f samples rejected (non-finite or out-of-range values, or time not increasing)", n);
+    out.emplace_back(buf);
+  }
+  return out;
+}
+
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 using proprio::ErrorKind;
@@ -348,10 +370,32 @@ class RunCommand {
     if (imu_rows_ == 0) {
       imu_rows_ = sensors.imuRows();
       log_s_ = imu_rows_ > 1 ? sensors.imuLastTime() - sensors.imuFirstTime() : 0.0;
+      spanWarnings(sensors);
     }
     r.reads = sensors.timings();
     if (gt) r.reads.push_back(gt->timing());
     if (contacts) r.reads.push_back(contacts->timing());
+  }
+
+  /// A stream that starts late or ends early limits the run to the span both cover: said, with
+  /// the spans (differences up to kSpanSlack_s are a logger's normal start-up).
+  void spanWarnings(const proprio::data::SensorStream& sensors) {
+    if (sensors.imuRows() == 0 || sensors.jointRows() == 0) return;
+    constexpr double kSpanSlack_s = 0.1;
+    const double i0 = sensors.imuFirstTime(), i1 = sensors.imuLastTime();
+    const double j0 = sensors.jointFirstTime(), j1 = sensors.jointLastTime();
+    const double b = std::max(i0, j0), e = std::min(i1, j1);
+    char buf[320];
+    const auto say = [&](const char* file, const char* what, double t, double by, const char* other, double t_other) {
+      std::snprintf(buf, sizeof buf,
+                    "%s %s at %.3f s, %.3f s %s %s (%.3f s): the estimators ran over %.3f .. %.3f s, the span both cover",
+                    file, what, t, by, std::string(what) == "starts" ? "after" : "before", other, t_other, b, e);
+      dataset_warnings_.emplace_back(buf);
+    };
+    if (j0 - i0 > kSpanSlack_s) say("joints.csv", "starts", j0, j0 - i0, "imu.csv", i0);
+    if (i0 - j0 > kSpanSlack_s) say("imu.csv", "starts", i0, i0 - j0, "joints.csv", j0);
+    if (i1 - j1 > kSpanSlack_s) say("joints.csv", "ends", j1, i1 - j1, "imu.csv", i1);
+    if (j1 - i1 > kSpanSlack_s) say("imu.csv", "ends", i1, j1 - i1, "joints.csv", j1);
   }
 
   /// No estimator: still report a bad dataset (and run.json).
@@ -372,6 +416,7 @@ class RunCommand {
   void commit() {
     json& run = run_json_;
     run["dataset"] = dataset_abs_;
+    run["dataset_warnings"] = dataset_warnings_;
     run["version"] = PROPRIO_VERSION;
     if (!run.contains("estimators") || !run["estimators"].is_object()) run["estimators"] = json::object();
     if (!run.contains("config") || !run["config"].is_object()) run["config"] = json::object();
@@ -380,7 +425,8 @@ class RunCommand {
                     {"samples", r.samples},
                     {"wall_time_s", r.wall_s},
                     {"config_file", args_.config.empty() ? json(nullptr) : json(fs::absolute(args_.config).string())},
-                    {"stats", r.stats}};
+                    {"stats", r.stats},
+                    {"warnings", warningsOf(r.stats)}};
       run["estimators"][r.estimator.name] = entry;
       run["config"][r.estimator.name] = r.used_config;
     }
@@ -397,6 +443,7 @@ class RunCommand {
   void printSummary() const {
     std::printf("proprio run: %s (%s, %.1f s of log, %zu IMU samples)\n", dataset_abs_.c_str(), head_.meta.terrain.c_str(),
                 log_s_, imu_rows_);
+    for (const std::string& w : dataset_warnings_) std::printf("  warning: %s\n", w.c_str());
     for (const auto& r : runs_) {
       const auto& st = r.stats;
       const double rate = r.wall_s > 0.0 ? log_s_ / r.wall_s : 0.0;
@@ -408,6 +455,7 @@ class RunCommand {
       if (st.contains("legodom_missing"))
         std::printf(" (no leg odometry on %lld samples)", st["legodom_missing"].get<long long>());
       if (st.contains("rejected_measurements")) std::printf("\n");
+      for (const std::string& w : warningsOf(st)) std::printf("            warning: %s\n", w.c_str());
       if (!r.metrics.is_null() && r.metrics.contains("overall")) {
         const json& o = r.metrics["overall"];
         std::string drift = "-";
@@ -457,6 +505,7 @@ class RunCommand {
   std::optional<RemoveIfCreated> out_guard_;
   std::vector<EstimatorRun> runs_;
   std::size_t imu_rows_ = 0;
+  std::vector<std::string> dataset_warnings_;
   double log_s_ = 0.0;
   double commit_s_ = 0.0;
 };

@@ -13,4 +13,5 @@ proprio_library(NAME legged
     src/compliance.cpp
     src/terrain_map.cpp
     src/stance.cpp
+    src/gap.cpp
   DEPS proprio::core)

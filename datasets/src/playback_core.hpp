@@ -37,7 +37,9 @@ enum class Fetch { kRows, kEnd, kFailed };
 /// Replays IMU rows with the joint state at each IMU time: over [max(t_imu_0, t_joint_0),
 /// min(t_imu_last, t_joint_last)], linear interpolation between the joint rows around the IMU
 /// time (x = (1 - a) x_j + a x_{j+1}, a = (t - t_j) / (t_{j+1} - t_j)), the joint row itself at
-/// the last joint time. Ends early when a stream fails.
+/// the last joint time; LeggedSample::joints_dt tells how far apart those two rows are (a hole in
+/// joints.csv: the estimators do not use joints interpolated across a gap). Ends early when a
+/// stream fails.
 template <class Source>
 class PlaybackCore {
  public:
@@ -81,7 +83,9 @@ class PlaybackCore {
         frame.q.noalias() = b * col(cur_.q, jj_) + a * col(nx.q, jn);
         frame.qd.noalias() = b * col(cur_.qd, jj_) + a * col(nx.qd, jn);
         frame.tau.noalias() = b * col(cur_.tau, jj_) + a * col(nx.tau, jn);
+        frame.joints_dt = nx.t[jn] - tj;
       } else {
+        frame.joints_dt = 0.0;
         frame.q = col(cur_.q, jj_);
         frame.qd = col(cur_.qd, jj_);
         frame.tau = col(cur_.tau, jj_);

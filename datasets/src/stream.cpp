@@ -119,13 +119,23 @@ class JointFile {
   }
   std::size_t read(JointChunk& c) {
     c.rows = csv_.readRows(cols_.t, c.sinks, n_);
-    if (first_ && c.rows > 0) detail::checkTimeUnit(c.t.data(), c.rows, csv_, cols_.t);  // the first chunk's steps
-    first_ = first_ && c.rows == 0;
+    if (c.rows > 0) {
+      if (rows_ == 0) {
+        first_t_ = c.t[0];
+        detail::checkTimeUnit(c.t.data(), c.rows, csv_, cols_.t);  // the first chunk's steps
+      }
+      last_t_ = c.t[c.rows - 1];
+      rows_ += c.rows;
+    }
     return c.rows;
   }
+  std::size_t rows() const { return rows_; }
+  double firstTime() const { return first_t_; }
+  double lastTime() const { return last_t_; }
 
  private:
-  bool first_ = true;
+  std::size_t rows_ = 0;
+  double first_t_ = 0.0, last_t_ = 0.0;
   CsvFile csv_;
   detail::JointColumns cols_;
   int nj_;
@@ -377,6 +387,9 @@ void SensorStream::finish() {
 std::size_t SensorStream::imuRows() const { return impl_->imu_file->rows(); }
 double SensorStream::imuFirstTime() const { return impl_->imu_file->firstTime(); }
 double SensorStream::imuLastTime() const { return impl_->imu_file->lastTime(); }
+std::size_t SensorStream::jointRows() const { return impl_->joint_file->rows(); }
+double SensorStream::jointFirstTime() const { return impl_->joint_file->firstTime(); }
+double SensorStream::jointLastTime() const { return impl_->joint_file->lastTime(); }
 
 std::vector<FileTiming> SensorStream::timings() const {
   const Stopwatch a = impl_->imu_pipe->timing(), b = impl_->joint_pipe->timing();

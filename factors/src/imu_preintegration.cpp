@@ -26,6 +26,8 @@ void PreintegrationOptions::validate() const {
   noise.validate();
   requirePositive(reintegrate_gyro_bias, "imu.reintegrate_gyro_bias");
   requirePositive(reintegrate_acc_bias, "imu.reintegrate_acc_bias");
+  requirePositive(hold_attitude_walk, "gap.attitude_walk");
+  requirePositive(hold_velocity_walk, "gap.velocity_walk");
   if (!g_w.allFinite()) throw InputError(ErrorKind::kBadOption, "<options>", 0, 0, "gravity must be finite");
   const Mat3& R = mount.R_b_imu;
   if (!R.allFinite() || (R.transpose() * R - Mat3::Identity()).norm() > 1e-6 || R.determinant() < 0.0)
@@ -90,6 +92,44 @@ void propagateDeltas(const PreintegrationOptions& options, const Vec3& b_g_lin, 
   d.dt += dt;
 }
 
+void propagateHeld(const PreintegrationOptions& options, const Vec3& f_b_held, double dt, PreintegratedDeltas& d,
+                   bool with_covariance) {
+  const Mat3 dR_f_skew = d.dR * skew(f_b_held);
+  if (with_covariance) {
+    // propagateDeltas' recursion with ΔR_k = I and the hold's noise entering in the base frame.
+    Mat9 A = Mat9::Identity();
+    A.block<3, 3>(3, 0) = -dR_f_skew * dt;
+    A.block<3, 3>(6, 0) = -0.5 * dR_f_skew * dt * dt;
+    A.block<3, 3>(6, 3) = Mat3::Identity() * dt;
+    Eigen::Matrix<double, 9, 6> B = Eigen::Matrix<double, 9, 6>::Zero();
+    B.block<3, 3>(0, 0) = Mat3::Identity() * dt;
+    B.block<3, 3>(3, 3) = d.dR * dt;
+    B.block<3, 3>(6, 3) = 0.5 * d.dR * dt * dt;
+    const double sg2 = options.hold_attitude_walk * options.hold_attitude_walk / dt;
+    const double sa2 = options.hold_velocity_walk * options.hold_velocity_walk / dt;
+    Eigen::Matrix<double, 6, 1> q;
+    q << sg2, sg2, sg2, sa2, sa2, sa2;
+    const Mat9 AC = A.lazyProduct(d.cov);
+    const Eigen::Matrix<double, 9, 6> Bq = B * q.asDiagonal();
+    d.cov = AC.lazyProduct(A.transpose()) + Bq.lazyProduct(B.transpose());
+  }
+  // The earlier deltas' bias dependence carried through (f_b_held itself has none).
+  d.Jpa += d.Jva * dt;
+  d.Jpg += d.Jvg * dt - 0.5 * dR_f_skew * d.JRg * dt * dt;
+  d.Jvg += -dR_f_skew * d.JRg * dt;
+  d.dp += d.dv * dt + 0.5 * d.dR * f_b_held * dt * dt;
+  d.dv += d.dR * f_b_held * dt;
+  d.dt += dt;
+}
+
+void ImuPreintegration::propagate(const PreintegrationOptions& options, const Vec3& b_g_lin, const Vec3& b_a_lin,
+                                  const Reading& r, PreintegratedDeltas& d, bool with_covariance) {
+  if (r.held)
+    propagateHeld(options, r.acc, r.dt, d, with_covariance);
+  else
+    propagateDeltas(options, b_g_lin, b_a_lin, r.gyro, r.acc, r.domega_b, r.dt, d, with_covariance);
+}
+
 ImuPreintegration::ImuPreintegration(const PreintegrationOptions* options, const Vec3& b_g_lin, const Vec3& b_a_lin)
     : options_(options), bg_lin_(b_g_lin), ba_lin_(b_a_lin) {}
 
@@ -107,13 +147,18 @@ void ImuPreintegration::integrate(const Vec3& gyro, const Vec3& acc, const Vec3&
   if (readings_.size() % 256 == 0) d_.dR = projectToSO3(d_.dR);
 }
 
+void ImuPreintegration::integrateHeld(const Vec3& f_b_held, double dt) {
+  readings_.push_back(Reading{Vec3::Zero(), f_b_held, Vec3::Zero(), dt, true});
+  propagateHeld(*options_, f_b_held, dt, d_);
+}
+
 void ImuPreintegration::reintegrate(const Vec3& b_g_lin, const Vec3& b_a_lin) {
   bg_lin_ = b_g_lin;
   ba_lin_ = b_a_lin;
   d_ = PreintegratedDeltas{};
   std::size_t n = 0;
   for (const Reading& r : readings_) {
-    propagateDeltas(*options_, bg_lin_, ba_lin_, r.gyro, r.acc, r.domega_b, r.dt, d_);
+    propagate(*options_, bg_lin_, ba_lin_, r, d_);
     if (++n % 256 == 0) d_.dR = projectToSO3(d_.dR);
   }
 }

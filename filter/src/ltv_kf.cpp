@@ -36,6 +36,14 @@ void LtvKalmanFilter::reset(const Vec3& p_w_b, const Vec3& v_w_b) {
 }
 
 void LtvKalmanFilter::predict(const Vec3& u_w, double dt) {
+  propagate(u_w, dt, o_.acc_noise_density * o_.acc_noise_density);
+}
+
+void LtvKalmanFilter::hold(double dt, double velocity_walk) {
+  propagate(Vec3::Zero(), dt, velocity_walk * velocity_walk);
+}
+
+void LtvKalmanFilter::propagate(const Vec3& u_w, double dt, double q) {
   // x+ = F x + B u with F = [I dt I; 0 I].
   x_.head<3>() += dt * x_.tail<3>() + (0.5 * dt * dt) * u_w;
   x_.tail<3>() += dt * u_w;
@@ -45,7 +53,6 @@ void LtvKalmanFilter::predict(const Vec3& u_w, double dt) {
   const Mat3 Pvv = P_.bottomRightCorner<3, 3>();
   const Mat3 Ppv_new = Ppv + dt * Pvv;
   const Mat3 Ppp_new = Ppp + dt * (Ppv + Ppv.transpose()) + (dt * dt) * Pvv;
-  const double q = o_.acc_noise_density * o_.acc_noise_density;
   P_.topLeftCorner<3, 3>() = Ppp_new;
   P_.topLeftCorner<3, 3>().diagonal().array() += q * dt * dt * dt / 3.0;
   P_.topRightCorner<3, 3>() = Ppv_new;

@@ -17,7 +17,7 @@ using config::section;
 std::vector<config::OptionEntry> tree(FilterOptions& o) {
   return {
       field("gravity_w", &o.gravity_w, "[m/s^2] gravity in the world frame (z up)"),
-      field("max_dt", &o.max_dt, "[s] longer IMU steps are counted as time gaps"),
+      section("gap", "holes in the IMU stream (held across, not integrated)", legged::gapSchema(o.gap)),
       section("imu", "IMU at the base", legged::imuFrontEndSchema(o.imu)),
       section("init", "state at the first sample", legged::initialStateSchema(o.init)),
       section("contact", "GRF and contact, eqs. (3)-(4)", legged::contactSchema(o.contact)),

@@ -28,7 +28,7 @@ FilterOptions FilterOptions::terrainAware() {
 
 void FilterOptions::validate() const {
   require(gravity_w.allFinite() && gravity_w.norm() > 0.0, "gravity_w must be a finite non-zero vector [m/s^2]");
-  require(std::isfinite(max_dt) && max_dt > 0.0, "max_dt must be > 0 [s]");
+  gap.validate();
   imu.validate();
   init.validate();
   require(std::isfinite(nlo.legodom_acceleration_cutoff_hz) && nlo.legodom_acceleration_cutoff_hz > 0.0,
@@ -126,17 +126,112 @@ bool ProprioFilter::update(const legged::LeggedSample& in) {
     initialize(in);
     t_ = in.t;
     legStage(in);
+    guard(in);
     ++stats_.samples;
     return true;
   }
-  const double dt = in.t - t_;
-  if (dt > options_.max_dt) ++stats_.time_gaps;
+  step(in);
+  guard(in);
+  ++stats_.samples;
+  return true;
+}
 
-  // 1. IMU at the base: domega_b from the low-passed gyro difference, lever arm removed.
-  imu_.update(in.gyro, dt);
+bool ProprioFilter::stateFinite() const {
+  return R_w_b_.allFinite() && bias_b_.allFinite() && position().allFinite() && velocity().allFinite() &&
+         varPosition().allFinite() && varVelocity().allFinite() && varAttitude().allFinite();
+}
+
+void ProprioFilter::guard(const legged::LeggedSample& in) {
+  // Never a non-finite output: a state that is not finite (a numerical fault no input gate
+  // caught) restarts from the last finite one, with the initial covariances, and is counted.
+  if (stateFinite()) {
+    good_ = {R_w_b_, bias_b_, position(), velocity()};
+    return;
+  }
+  ++stats_.nonfinite_resets;
+  imu_.reset(in.gyro);
+  nlo_.reset(good_.R_w_b, good_.bias_b);
+  xkf_.reset(good_.R_w_b, good_.bias_b);
+  kf_.reset(good_.p_w_b, good_.v_w_b);
+  if (tkf_) tkf_->reset(good_.p_w_b, good_.v_w_b);
+  R_w_b_ = good_.R_w_b;
+  bias_b_ = good_.bias_b;
+  omega_b_ = imu_.lastMeasuredRate() - bias_b_;
+  f_b_ = -(R_w_b_.transpose() * options_.gravity_w);
+  a_lo_b_.setZero();
+  v_lo_prev_valid_ = false;
+}
+
+void ProprioFilter::step(const legged::LeggedSample& in) {
+  const double dt = in.t - t_;
+  // A hole in the IMU stream is held across (legged/gap.hpp), not integrated as one step: the
+  // attitude and the velocity are kept, the position moves with the velocity, the covariances
+  // grow with the hold's random walks; the filtered derivatives restart after it.
+  const bool gap = options_.gap.isGap(dt);
+  if (gap) {
+    ++stats_.time_gaps;
+    stats_.gap_time_s += dt;
+    stats_.longest_gap_s = std::max(stats_.longest_gap_s, dt);
+    imu_.reset(in.gyro);
+    v_lo_prev_valid_ = false;
+  } else {
+    // 1. IMU at the base: domega_b from the low-passed gyro difference, lever arm removed.
+    imu_.update(in.gyro, dt);
+  }
   const Vec3& omega_m_b = imu_.lastMeasuredRate();
   f_b_ = imu_.specificForce(in.acc, omega_m_b - bias_b_);
+  if (!gap)
+    attitudeStage(in, omega_m_b, dt);  // 2. NLO, then the XKF
+  else if (options_.xkf.enabled)
+    xkf_.hold(dt, options_.gap.attitude_walk);  // attitude and bias kept (the NLO's too)
+  omega_b_ = omega_m_b - bias_b_;
+  t_ = in.t;
 
+  // 3-4. GRF, contact and leg odometry; none from joints interpolated across a hole in the
+  // joint stream (the stances end, stance.hpp, and the KF predicts on the IMU alone).
+  const bool joints = !options_.gap.isGap(in.joints_dt);
+  if (joints)
+    legStage(in);
+  else
+    ++stats_.joint_gap_samples;
+  const bool lo_valid = joints && legodom_.valid();
+  if (options_.nlo.remove_legodom_acceleration) {
+    if (lo_valid && v_lo_prev_valid_) {
+      const Vec3 a_b = (legodom_.velocity() - v_lo_prev_) / dt + omega_b_.cross(legodom_.velocity());
+      a_lo_b_ += lowPassGain(options_.nlo.legodom_acceleration_cutoff_hz, dt) * (a_b - a_lo_b_);
+    }
+    v_lo_prev_ = legodom_.velocity();
+    v_lo_prev_valid_ = lo_valid;
+  }
+
+  // 5. LTV KF: u = R f + g, z = R v_LO (terrain-aware: footholds and the contact points instead);
+  // across a gap the constant-velocity hold instead of the prediction.
+  const Vec3 u_w = R_w_b_ * f_b_ + options_.gravity_w;
+  if (tkf_) {
+    if (gap)
+      tkf_->hold(dt, options_.gap.velocity_walk);
+    else
+      tkf_->predict(u_w, dt);
+    if (joints) terrainStage(in, dt);
+    return;
+  }
+  if (gap)
+    kf_.hold(dt, options_.gap.velocity_walk);
+  else
+    kf_.predict(u_w, dt);
+  if (lo_valid) {
+    // One sample's noise: the step after a gap is one sample, not the gap's length.
+    const Mat3 R_z = kf_.legOdometryCovariance(std::min(dt, options_.gap.max_dt_s));
+    if (kf_.updateVelocity(R_w_b_ * legodom_.velocity(), R_z))
+      ++stats_.legodom_updates;
+    else
+      ++stats_.legodom_rejected;
+  } else {
+    ++stats_.legodom_missing;
+  }
+}
+
+void ProprioFilter::attitudeStage(const legged::LeggedSample& in, const Vec3& omega_m_b, double dt) {
   // 2. Attitude: NLO, then the XKF linearised about it.
   Vec3 y_gravity_b = f_b_;
   if (options_.nlo.remove_legodom_acceleration) y_gravity_b -= a_lo_b_;
@@ -158,39 +253,6 @@ bool ProprioFilter::update(const legged::LeggedSample& in) {
     R_w_b_ = nlo_.rotation();
     bias_b_ = nlo_.bias();
   }
-  omega_b_ = omega_m_b - bias_b_;
-  t_ = in.t;
-
-  // 3-4. GRF, contact and leg odometry.
-  legStage(in);
-  if (options_.nlo.remove_legodom_acceleration) {
-    if (legodom_.valid() && v_lo_prev_valid_) {
-      const Vec3 a_b = (legodom_.velocity() - v_lo_prev_) / dt + omega_b_.cross(legodom_.velocity());
-      a_lo_b_ += lowPassGain(options_.nlo.legodom_acceleration_cutoff_hz, dt) * (a_b - a_lo_b_);
-    }
-    v_lo_prev_ = legodom_.velocity();
-    v_lo_prev_valid_ = legodom_.valid();
-  }
-
-  // 5. LTV KF: u = R f + g, z = R v_LO (terrain-aware: footholds and the contact points instead).
-  if (tkf_) {
-    tkf_->predict(R_w_b_ * f_b_ + options_.gravity_w, dt);
-    terrainStage(in, dt);
-    ++stats_.samples;
-    return true;
-  }
-  kf_.predict(R_w_b_ * f_b_ + options_.gravity_w, dt);
-  if (legodom_.valid()) {
-    const Mat3 R_z = kf_.legOdometryCovariance(dt);
-    if (kf_.updateVelocity(R_w_b_ * legodom_.velocity(), R_z))
-      ++stats_.legodom_updates;
-    else
-      ++stats_.legodom_rejected;
-  } else {
-    ++stats_.legodom_missing;
-  }
-  ++stats_.samples;
-  return true;
 }
 
 void ProprioFilter::terrainStage(const legged::LeggedSample& in, double dt) {
@@ -315,6 +377,10 @@ legged::EstimatorStatistics ProprioFilter::statistics() const {
   legged::EstimatorStatistics out{{"samples", d(s.samples)},
           {"rejected_samples", d(s.rejected_samples)},
           {"time_gaps", d(s.time_gaps)},
+          {"gap_time_s", s.gap_time_s},
+          {"joint_gap_samples", d(s.joint_gap_samples)},
+          {"nonfinite_resets", d(s.nonfinite_resets)},
+          {"longest_gap_s", s.longest_gap_s},
           {"nlo_gravity_rejected", d(s.nlo_gravity_rejected)},
           {"xkf_rejected", d(s.xkf_rejected)},
           {"xkf_resets", d(s.xkf_resets)},

@@ -75,17 +75,23 @@ legged::ComplianceParams TerrainKalmanFilter::compliance(int leg) const {
   return th;
 }
 
-void TerrainKalmanFilter::predict(const Vec3& u_w, double dt) {
+void TerrainKalmanFilter::predict(const Vec3& u_w, double dt) { propagate(u_w, dt, q_acc_); }
+
+void TerrainKalmanFilter::hold(double dt, double velocity_walk) {
+  propagate(Vec3::Zero(), dt, velocity_walk * velocity_walk);
+}
+
+void TerrainKalmanFilter::propagate(const Vec3& u_w, double dt, double q_acc) {
   x_.head<3>() += dt * x_.segment<3>(3) + (0.5 * dt * dt) * u_w;
   x_.segment<3>(3) += dt * u_w;
   // P <- F P F^T with F = I + dt (p <- v): rows, then columns.
   for (int r = 0; r < 3; ++r) P_.row(r) += dt * P_.row(3 + r);
   for (int c = 0; c < 3; ++c) P_.col(c) += dt * P_.col(3 + c);
   for (int i = 0; i < 3; ++i) {
-    P_(i, i) += q_acc_ * dt * dt * dt / 3.0;
-    P_(i, 3 + i) += q_acc_ * dt * dt / 2.0;
-    P_(3 + i, i) += q_acc_ * dt * dt / 2.0;
-    P_(3 + i, 3 + i) += q_acc_ * dt;
+    P_(i, i) += q_acc * dt * dt * dt / 3.0;
+    P_(i, 3 + i) += q_acc * dt * dt / 2.0;
+    P_(3 + i, i) += q_acc * dt * dt / 2.0;
+    P_(3 + i, 3 + i) += q_acc * dt;
   }
   const double qt = o_.theta_density * o_.theta_density * dt;
   const double qf = o_.slip_density * o_.slip_density * dt;

@@ -64,6 +64,13 @@ void AttitudeXkf::removeTwist(const Vec3& h_unit) {
   h_ = h_unit;
 }
 
+void AttitudeXkf::hold(double dt, double attitude_walk) {
+  // q (I - h h^T) into the tilt block (which excludes the twist about up), q into the yaw walk.
+  const double q = attitude_walk * attitude_walk * dt;
+  P_.topLeftCorner<3, 3>() += q * (Mat3::Identity() - h_ * h_.transpose());
+  yaw_var_ += q;
+}
+
 Mat3 AttitudeXkf::attitudeCovariance() const {
   return P_.topLeftCorner<3, 3>() + yaw_var_ * h_ * h_.transpose();
 }

@@ -19,6 +19,8 @@ void IntervalAccumulator::integrate(const Vec3& gyro, const Vec3& acc, const Vec
   pre_->integrate(gyro, acc, domega_b, dt);
 }
 
+void IntervalAccumulator::integrateHeld(const Vec3& f_b_held, double dt) { pre_->integrateHeld(f_b_held, dt); }
+
 void IntervalAccumulator::addLegSample(const Vec3& v_b, double weight, double base_weight) {
   leg_->addSample(pre_->deltaTime(), pre_->deltas(), v_b, weight, base_weight);
 }

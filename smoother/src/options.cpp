@@ -31,6 +31,7 @@ void SmootherOptions::validate() const {
   positive(window_s, "window_s");
   if (window_s * keyframe_rate_hz < 1.0 - 1e-9) bad("window_s must hold at least two keyframes (window_s >= 1 / keyframe_rate_hz)");
   imu_front_end.validate();
+  gap.validate();
   imu.validate();
   positive(reintegrate_gyro_bias, "imu.reintegrate_gyro_bias");
   positive(reintegrate_acc_bias, "imu.reintegrate_acc_bias");
@@ -102,6 +103,7 @@ std::vector<config::OptionEntry> smootherOptionsSchema(SmootherOptions& o) {
                      "the feet roll: add r omega_foot x up to each leg's velocity (false: eq. 8, a still foot centre)")}),
       section("contact", "GRF threshold (eq. 4, as the filter's) and soft-contact weights", std::move(contact)),
       section("init", "state at the first sample", legged::initialStateSchema(o.init)),
+      section("gap", "holes in the IMU stream (one held reading, not integrated)", legged::gapSchema(o.gap)),
       section("terrain", "terrain-aware estimation: footholds, compliance, height continuity (docs/terrain.md)",
               legged::terrainSchema(o.terrain.enabled, o.terrain.compliance, o.terrain.height, o.terrain.stance,
                                     {field("sample_rate_hz", &o.terrain.sample_rate_hz,

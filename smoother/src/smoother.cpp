@@ -29,6 +29,8 @@ factors::PreintegrationOptions makePreOptions(const SmootherOptions& o, const Im
   p.g_w = o.gravity_w;
   p.reintegrate_gyro_bias = o.reintegrate_gyro_bias;
   p.reintegrate_acc_bias = o.reintegrate_acc_bias;
+  p.hold_attitude_walk = o.gap.attitude_walk;
+  p.hold_velocity_walk = o.gap.velocity_walk;
   p.validate();
   return p;
 }
@@ -272,8 +274,19 @@ bool FactorGraphSmoother::update(const legged::LeggedSample& in) {
     initialize(in);
   } else {
     const double dt = in.t - t_;
-    imu_.update(in.gyro, dt);
-    interval_.integrate(in.gyro, in.acc, imu_.angularAcceleration(), dt);
+    if (options_.gap.isGap(dt)) {
+      // A hole in the IMU stream: one held reading (legged/gap.hpp) with the specific force of
+      // the base at rest in the attitude predicted at the hole's start; the derivatives restart.
+      ++stats_.time_gaps;
+      stats_.gap_time_s += dt;
+      stats_.longest_gap_s = std::max(stats_.longest_gap_s, dt);
+      const NavBiasState before = interval_.predict(newestState());
+      interval_.integrateHeld(legged::heldSpecificForce(before.R_w_b, options_.gravity_w), dt);
+      imu_.reset(in.gyro);
+    } else {
+      imu_.update(in.gyro, dt);
+      interval_.integrate(in.gyro, in.acc, imu_.angularAcceleration(), dt);
+    }
     if (in.t >= next_keyframe_t_ - 1e-9) {
       closeInterval(in.t);
       next_keyframe_t_ += 1.0 / options_.keyframe_rate_hz;
@@ -284,9 +297,16 @@ bool FactorGraphSmoother::update(const legged::LeggedSample& in) {
   ++stats_.samples;
 
   const NavBiasState est = interval_.predict(newestState());
-  contactStage(in, est);
-  if (options_.terrain.enabled) terrainStage(in, est);  // also corrects the legs' velocities for the sinkage
-  legSampleStage(est);
+  if (!options_.gap.isGap(in.joints_dt)) {
+    contactStage(in, est);
+    if (options_.terrain.enabled) terrainStage(in, est);  // also corrects the legs' velocities for the sinkage
+    legSampleStage(est);
+  } else {
+    // Joints interpolated across a hole in the joint stream: no contact, leg velocity or
+    // foothold from them (the stances end when the joints return, stance.hpp).
+    ++stats_.joint_gap_samples;
+    ++stats_.legodom_missing;
+  }
   putState(estimate_, in.t, est);
   estimate_.var_theta = newest_var_[0];
   estimate_.var_p = newest_var_[1];
@@ -350,8 +370,7 @@ void FactorGraphSmoother::writeBatchOutputs(legged::EstimateSink& sink) {
     const auto& readings = pre.readings();
     for (std::size_t r = 0; r + 1 < readings.size() && s < batch_samples_.size(); ++r) {
       const auto& rd = readings[r];
-      factors::propagateDeltas(pre_options_, pre.biasGyroLin(), pre.biasAccLin(), rd.gyro, rd.acc, rd.domega_b, rd.dt, d,
-                               false);
+      factors::ImuPreintegration::propagate(pre_options_, pre.biasGyroLin(), pre.biasAccLin(), rd, d, false);
       const factors::PredictedState p =
           factors::predictState(factors::correctDeltas(d, dbg, dba), d.dt, xi.R_w_b, xi.p_w_b, xi.v_w_b, options_.gravity_w);
       NavBiasState x = xi;
@@ -572,12 +591,17 @@ void FactorGraphSmoother::terrainStage(const legged::LeggedSample& in, const Nav
     still_[lu] = 0.0;  // no stance (or no law yet): the velocity sample is not used
     // Vertical GRF in the world with the estimated attitude.
     const double force_z = (est.R_w_b * kin_.groundReactionForce(l)).z();
+    // A stance that ends closes before one that opens at the same sample (after a hole in the data).
+    if (ts.liftoff) {
+      if (Stance* ended = findStance(ts.ended_id); ended != nullptr) ended->open = false;
+      open_stance_[lu] = -1;
+    }
     if (ts.touchdown) openStance(l, est, force_z, in.t);
     legged::LegEstimate& le = legs_[lu];
     le.stiffness = legged::kNotEstimated;
     le.sinkage = legged::kNotEstimated;
     le.foothold_w = Vec3::Constant(legged::kNotEstimated);
-    Stance* st = ts.in_stance || ts.liftoff ? findStance(ts.liftoff ? ts.ended_id : ts.id) : nullptr;
+    Stance* st = ts.in_stance ? findStance(ts.id) : nullptr;
     if (st != nullptr && ts.in_stance) {
       // The force into the law's bins; a contact-point sample where a bin closes.
       const bool closed = st->sinkage->add(force_z, ts.touchdown ? 0.0 : in.t - last_force_t_[lu]);
@@ -620,10 +644,6 @@ void FactorGraphSmoother::terrainStage(const legged::LeggedSample& in, const Nav
         const double z = d_static / o.still_sinkage_m;
         still_[lu] = 1.0 / (1.0 + z * z);
       }
-    }
-    if (ts.liftoff) {
-      if (st != nullptr) st->open = false;
-      open_stance_[lu] = -1;
     }
   }
 }
@@ -680,6 +700,10 @@ legged::EstimatorStatistics FactorGraphSmoother::statistics() const {
   const auto d = [](long long v) { return static_cast<double>(v); };
   return {{"samples", d(stats_.samples)},
           {"rejected_samples", d(stats_.rejected_samples)},
+          {"time_gaps", d(stats_.time_gaps)},
+          {"gap_time_s", stats_.gap_time_s},
+          {"joint_gap_samples", d(stats_.joint_gap_samples)},
+          {"longest_gap_s", stats_.longest_gap_s},
           {"keyframes", d(stats_.keyframes)},
           {"solves", d(stats_.solves)},
           {"solver_iterations", d(stats_.solver_iterations)},

@@ -29,6 +29,12 @@ std::vector<config::OptionEntry> softContactSchema(SoftContactOptions& o) {
           field("consistency_sigma", &o.consistency_sigma, "[m/s] width of that consistency term")};
 }
 
+std::vector<config::OptionEntry> gapSchema(GapOptions& o) {
+  return {field("max_dt_s", &o.max_dt_s, "[s] a longer IMU step is a gap: held across (constant velocity), not integrated"),
+          field("velocity_walk", &o.velocity_walk, "[m/s/sqrt(s)] velocity random walk across a gap"),
+          field("attitude_walk", &o.attitude_walk, "[rad/sqrt(s)] attitude random walk across a gap")};
+}
+
 std::vector<config::OptionEntry> initialStateSchema(InitialStateOptions& o) {
   return {config::choice("attitude", &o.attitude,
                          {{"accelerometer", InitialAttitude::kAccelerometer}, {"rpy", InitialAttitude::kRollPitchYaw}},

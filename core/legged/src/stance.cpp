@@ -21,6 +21,13 @@ void StanceTracker::update(double t, const bool* contact) {
     s.liftoff = false;
     s.contact = contact[l];
     if (contact[l]) {
+      if (s.in_stance && t - s.t_last_contact > options_.merge_gap_s) {
+        // The flag was not seen for longer than a stance may pause (a hole in the data): what
+        // the foot did in between is unknown, so the stance ends and a new one opens here.
+        s.in_stance = false;
+        s.liftoff = true;
+        s.ended_id = s.id;
+      }
       if (!s.in_stance) {
         s.in_stance = true;
         s.touchdown = true;

@@ -78,11 +78,14 @@ class SensorStream {
   /// joints.csv, as readDataset reports them. Call once, after the last next().
   void finish();
 
-  /// After finish(): imu.csv's rows and its first and last time stamps [s], and each file's
-  /// parse time.
+  /// After finish(): imu.csv's and joints.csv's rows and first and last time stamps [s], and
+  /// each file's parse time.
   std::size_t imuRows() const;
   double imuFirstTime() const;
   double imuLastTime() const;
+  std::size_t jointRows() const;
+  double jointFirstTime() const;
+  double jointLastTime() const;
   std::vector<FileTiming> timings() const;
 
  private:

@@ -55,6 +55,10 @@ struct PreintegrationOptions {
   /// (first-order correction is used below them).
   double reintegrate_gyro_bias = 2.0e-3;  ///< [rad/s]
   double reintegrate_acc_bias = 5.0e-2;   ///< [m/s²]
+  /// Random walks of a held reading (a hole in the IMU stream, legged/gap.hpp): attitude
+  /// [rad/√s] and velocity [m/s/√s].
+  double hold_attitude_walk = 0.02;
+  double hold_velocity_walk = 0.5;
   void validate() const;
 };
 
@@ -119,6 +123,14 @@ void propagateDeltas(const PreintegrationOptions& options, const Vec3& b_g_lin, 
                      const Vec3& gyro, const Vec3& acc, const Vec3& domega_b, double dt, PreintegratedDeltas& d,
                      bool with_covariance = true);
 
+/// A held reading across a hole in the IMU stream (legged/gap.hpp): the base does not turn
+/// (ΔR_k = I) and feels f_b_held [m/s², base frame: the specific force of a base at rest], over
+/// dt, with the noise of the hold's random walks (rotation Var q_θ dt, velocity Var q_v dt). No
+/// sensor reading enters, so the step adds no bias dependence of its own (the earlier deltas'
+/// Jacobians are carried through).
+void propagateHeld(const PreintegrationOptions& options, const Vec3& f_b_held, double dt, PreintegratedDeltas& d,
+                   bool with_covariance = true);
+
 /// One preintegration interval. Holds the readings so that it can re-integrate; reserve() once
 /// and no per-reading allocation happens while the reserve lasts.
 class ImuPreintegration {
@@ -128,7 +140,11 @@ class ImuPreintegration {
     Vec3 acc;       ///< [m/s²], IMU frame
     Vec3 domega_b;  ///< angular acceleration of the base [rad/s²] (lever-arm term)
     double dt;      ///< [s]
+    bool held = false;  ///< a hold across a gap: acc is the held specific force in the base frame (propagateHeld)
   };
+  /// Adds the reading (integrate() or integrateHeld() as r.held says) to `d` about (b_g_lin, b_a_lin).
+  static void propagate(const PreintegrationOptions& options, const Vec3& b_g_lin, const Vec3& b_a_lin, const Reading& r,
+                        PreintegratedDeltas& d, bool with_covariance = true);
 
   /// `options` must outlive this object.
   explicit ImuPreintegration(const PreintegrationOptions* options, const Vec3& b_g_lin = Vec3::Zero(),
@@ -139,6 +155,8 @@ class ImuPreintegration {
   void reset(const Vec3& b_g_lin, const Vec3& b_a_lin);
   /// Adds one reading held over dt > 0 [s].
   void integrate(const Vec3& gyro, const Vec3& acc, const Vec3& domega_b, double dt);
+  /// Adds a hold over dt > 0 [s] across a hole in the IMU stream (propagateHeld).
+  void integrateHeld(const Vec3& f_b_held, double dt);
   /// Re-integrates all readings about a new linearisation bias.
   void reintegrate(const Vec3& b_g_lin, const Vec3& b_a_lin);
   /// True when (b_g, b_a) are beyond the re-integration thresholds.

@@ -40,6 +40,9 @@ class LtvKalmanFilter {
 
   /// Time update with the base acceleration u [m/s^2] (world) over dt [s].
   void predict(const Vec3& u_w, double dt);
+  /// Across a hole in the IMU stream (legged/gap.hpp): the same time update with u = 0 and the
+  /// velocity random walk velocity_walk [m/s/sqrt(s)] in place of s_a.
+  void hold(double dt, double velocity_walk);
   /// Measurement update with a world-frame velocity z [m/s] and its covariance R_z [m^2/s^2].
   /// Returns false (state untouched) when the gate rejects it.
   bool updateVelocity(const Vec3& z_w, const Mat3& R_z);
@@ -60,6 +63,8 @@ class LtvKalmanFilter {
   Mat6 P_ = Mat6::Identity();
   double nis_ = 0.0;
   long long rejected_ = 0;
+
+  void propagate(const Vec3& u_w, double dt, double q);
 };
 
 }  // namespace proprio::filter

@@ -25,6 +25,7 @@
 #include "proprio/filter/xkf.hpp"
 #include "proprio/legged/contact.hpp"
 #include "proprio/legged/estimator.hpp"
+#include "proprio/legged/gap.hpp"
 #include "proprio/legged/imu_front_end.hpp"
 #include "proprio/legged/initial_state.hpp"
 #include "proprio/legged/leg_odometry.hpp"
@@ -38,8 +39,8 @@ using legged::InitialAttitude;
 
 struct FilterOptions {
   Vec3 gravity_w = Vec3(0.0, 0.0, -kStandardGravity);  ///< g_w [m/s^2]
-  /// A step longer than this is propagated but counted as a time gap [s], > 0.
-  double max_dt = 0.05;
+  /// A longer IMU step is a gap: held across with the constant-velocity model (legged/gap.hpp).
+  legged::GapOptions gap;
 
   legged::ImuFrontEndOptions imu;     ///< lever arm, angular-acceleration low-pass
   legged::InitialStateOptions init;   ///< state at the first sample
@@ -83,7 +84,11 @@ struct FilterOptions {
 struct FilterStats {
   long long samples = 0;            ///< accepted samples
   long long rejected_samples = 0;   ///< non-finite input or time not increasing: sample ignored
-  long long time_gaps = 0;          ///< steps longer than max_dt
+  long long time_gaps = 0;          ///< IMU steps longer than gap.max_dt_s (held, not integrated)
+  double gap_time_s = 0.0;          ///< their total length [s]
+  double longest_gap_s = 0.0;       ///< the longest [s]
+  long long joint_gap_samples = 0;  ///< samples inside a hole of the joint stream (joints not used)
+  long long nonfinite_resets = 0;   ///< restarts from the last finite state (ProprioFilter::guard)
   long long nlo_gravity_rejected = 0;  ///< |f_b| below the NLO's min_specific_force
   long long xkf_rejected = 0;       ///< XKF gravity updates gated out
   long long xkf_resets = 0;         ///< XKF restarts from the NLO after it had converged
@@ -152,6 +157,13 @@ class ProprioFilter final : public legged::Estimator {
  private:
   void initialize(const legged::LeggedSample& in);
   void legStage(const legged::LeggedSample& in);
+  /// One accepted sample after the first (stages 1-5).
+  void step(const legged::LeggedSample& in);
+  bool stateFinite() const;
+  /// Restarts from the last finite state when the state is not finite (counted).
+  void guard(const legged::LeggedSample& in);
+  /// NLO then XKF over one IMU step: R_w_b_, bias_b_.
+  void attitudeStage(const legged::LeggedSample& in, const Vec3& omega_m_b, double dt);
   void terrainStage(const legged::LeggedSample& in, double dt);
 
   std::shared_ptr<const RobotModel> model_;
@@ -169,6 +181,13 @@ class ProprioFilter final : public legged::Estimator {
   std::unique_ptr<bool[]> stance_;
 
   bool initialized_ = false;
+  /// The last finite state (guard).
+  struct GoodState {
+    Mat3 R_w_b = Mat3::Identity();
+    Vec3 bias_b = Vec3::Zero();
+    Vec3 p_w_b = Vec3::Zero();
+    Vec3 v_w_b = Vec3::Zero();
+  } good_;
   bool has_initial_state_ = false;
   legged::InitialState initial_state_;
   double t_ = 0.0;

@@ -66,6 +66,9 @@ class TerrainKalmanFilter {
   void reset(const Vec3& p_w_b, const Vec3& v_w_b);
   /// Time update with the base acceleration u [m/s^2] (world) over dt [s].
   void predict(const Vec3& u_w, double dt);
+  /// Across a hole in the IMU stream (legged/gap.hpp): the time update with u = 0 and the
+  /// velocity random walk velocity_walk [m/s/sqrt(s)] in place of the acceleration noise.
+  void hold(double dt, double velocity_walk);
   /// Touchdown of `leg` at time t: c_w = p + R p_b_foot the kinematic foot centre [m] (from the
   /// current estimate), force_z the vertical GRF [N]. Applies the height prior from `map`.
   void touchdown(int leg, double t, const Vec3& c_w, double force_z, const legged::TerrainMap& map, long long id);
@@ -103,6 +106,8 @@ class TerrainKalmanFilter {
   int legs_;
   int n_;
   double init_p_var_, init_v_var_, q_acc_;
+
+  void propagate(const Vec3& u_w, double dt, double q_acc);
   Eigen::VectorXd x_;
   Eigen::MatrixXd P_;
   // Scratch for updates (sized at construction).

@@ -68,6 +68,10 @@ class AttitudeXkf {
   /// this step (rotation, bias base frame). Returns false if the measurement was rejected.
   bool update(const Vec3& omega_m_b, const Vec3& f_b, double dt, const Mat3& R_nlo, const Vec3& b_nlo);
 
+  /// Across a hole in the IMU stream (legged/gap.hpp): attitude and bias kept, the attitude
+  /// covariance grown by attitude_walk^2 dt [rad^2] (tilt block and yaw random walk alike).
+  void hold(double dt, double attitude_walk);
+
   const Mat3& rotation() const { return R_; }
   const Vec3& bias() const { return b_; }
   /// Covariance of [dtheta db] (attitude right perturbation [rad^2], bias [rad^2/s^2]) without

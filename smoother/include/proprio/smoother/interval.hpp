@@ -29,6 +29,8 @@ class IntervalAccumulator {
   void start(const factors::NavBiasState& x_i, std::size_t expected_samples);
   /// One IMU reading held over dt [s] (IMU frame; domega_b the base angular acceleration).
   void integrate(const Vec3& gyro, const Vec3& acc, const Vec3& domega_b, double dt);
+  /// A hold across a hole in the IMU stream (factors::propagateHeld), f_b_held base frame.
+  void integrateHeld(const Vec3& f_b_held, double dt);
   /// A leg-odometry sample at the interval's current end: v_b [m/s] base frame, weight W in
   /// [0, 1] and the part of W that does not depend on the estimate (kept by re-weighting).
   void addLegSample(const Vec3& v_b, double weight, double base_weight);

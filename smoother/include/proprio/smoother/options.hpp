@@ -14,6 +14,7 @@
 #include "proprio/factors/terrain_factors.hpp"
 #include "proprio/legged/compliance.hpp"
 #include "proprio/legged/contact.hpp"
+#include "proprio/legged/gap.hpp"
 #include "proprio/legged/imu_front_end.hpp"
 #include "proprio/legged/initial_state.hpp"
 #include "proprio/legged/soft_contact.hpp"
@@ -29,6 +30,8 @@ struct SmootherOptions {
   Vec3 gravity_w = Vec3(0.0, 0.0, -kStandardGravity);  ///< g_w [m/s²]
   double keyframe_rate_hz = 20.0;  ///< keyframes per second [Hz], > 0
   double window_s = 1.0;           ///< fixed-lag window [s], >= 1 / keyframe_rate_hz
+  /// A longer IMU step is a gap: one held reading in the preintegration (legged/gap.hpp).
+  legged::GapOptions gap;
 
   /// The IMU front end shared with the filter (lever arm, angular-acceleration low-pass).
   legged::ImuFrontEndOptions imu_front_end;

@@ -51,6 +51,10 @@ namespace proprio::smoother {
 struct SmootherStats {
   long long samples = 0;
   long long rejected_samples = 0;      ///< non-finite or time not increasing
+  long long time_gaps = 0;             ///< IMU steps longer than gap.max_dt_s (held, not integrated)
+  double gap_time_s = 0.0;             ///< their total length [s]
+  double longest_gap_s = 0.0;          ///< the longest [s]
+  long long joint_gap_samples = 0;     ///< samples inside a hole of the joint stream (joints not used)
   long long keyframes = 0;
   long long solves = 0;
   long long solver_iterations = 0;

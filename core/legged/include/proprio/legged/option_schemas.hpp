@@ -6,6 +6,7 @@
 
 #include "proprio/core/option_schema.hpp"
 #include "proprio/legged/contact.hpp"
+#include "proprio/legged/gap.hpp"
 #include "proprio/legged/imu_front_end.hpp"
 #include "proprio/legged/initial_state.hpp"
 #include "proprio/legged/compliance.hpp"
@@ -21,6 +22,8 @@ std::vector<config::OptionEntry> imuFrontEndSchema(ImuFrontEndOptions& o);
 std::vector<config::OptionEntry> contactSchema(ContactOptions& o);
 /// soft, force_scale, use_consistency, consistency_sigma.
 std::vector<config::OptionEntry> softContactSchema(SoftContactOptions& o);
+/// max_dt_s, velocity_walk, attitude_walk.
+std::vector<config::OptionEntry> gapSchema(GapOptions& o);
 /// attitude, rpy, gyro_bias, position, velocity.
 std::vector<config::OptionEntry> initialStateSchema(InitialStateOptions& o);
 /// The terrain section shared by the terrain-aware estimators: enabled, law, exponent,

@@ -14,6 +14,16 @@
 
 namespace proprio::legged {
 
+/// Bounds no sensor of a legged robot reaches (a sample beyond them is a corrupt reading, not a
+/// fast motion: MEMS gyros saturate at 35-70 rad/s, accelerometers at 16-200 g).
+struct SampleLimits {
+  static constexpr double kGyro = 100.0;     ///< [rad/s] per axis
+  static constexpr double kAcc = 2000.0;     ///< [m/s^2] per axis
+  static constexpr double kJointQ = 1.0e4;   ///< [rad]
+  static constexpr double kJointQd = 1.0e4;  ///< [rad/s]
+  static constexpr double kJointTau = 1.0e5; ///< [N m]
+};
+
 struct LeggedSample {
   double t = 0.0;            ///< [s]
   Vec3 gyro = Vec3::Zero();  ///< angular rate, IMU frame [rad/s]
@@ -21,6 +31,10 @@ struct LeggedSample {
   Eigen::VectorXd q;         ///< joint angles [rad]
   Eigen::VectorXd qd;        ///< joint velocities [rad/s]
   Eigen::VectorXd tau;       ///< joint torques [N m]
+  /// [s] spacing of the joint readings q, qd, tau were interpolated between (0: read at t). A
+  /// playback of logs sets it; beyond the estimator's gap.max_dt_s the joints are not used
+  /// (a hole in the joint stream: no contact, leg odometry or footholds from this sample).
+  double joints_dt = 0.0;
   bool has_mag = false;      ///< mag holds a magnetometer reading
   Vec3 mag = Vec3::Zero();   ///< magnetic field, IMU frame (any unit)
 
@@ -32,10 +46,14 @@ struct LeggedSample {
     qd.setZero(num_joints);
     tau.setZero(num_joints);
   }
-  /// True when every value is finite and the joint vectors have num_joints entries.
+  /// True when every value is finite and within SampleLimits, and the joint vectors have
+  /// num_joints entries. (The negated comparisons also refuse NaN.)
   bool valid(int num_joints) const {
-    return std::isfinite(t) && gyro.allFinite() && acc.allFinite() && q.size() == num_joints &&
-           qd.size() == num_joints && tau.size() == num_joints && q.allFinite() && qd.allFinite() && tau.allFinite() &&
+    using L = SampleLimits;
+    const auto within = [](const auto& x, double bound) { return x.allFinite() && x.cwiseAbs().maxCoeff() <= bound; };
+    return std::isfinite(t) && std::isfinite(joints_dt) && within(gyro, L::kGyro) && within(acc, L::kAcc) &&
+           q.size() == num_joints && qd.size() == num_joints && tau.size() == num_joints &&
+           (num_joints == 0 || (within(q, L::kJointQ) && within(qd, L::kJointQd) && within(tau, L::kJointTau))) &&
            (!has_mag || mag.allFinite());
   }
 };

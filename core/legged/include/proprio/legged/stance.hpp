@@ -1,7 +1,9 @@
 // Stances: the contact detector's per-sample flags (contact.hpp) turned into stance intervals, one
 // id per stance of any leg (ids increase over the run). A drop of the flag shorter than
 // merge_gap_s (threshold chatter on soft ground) does not end a stance: the stance goes on, the
-// samples of the gap are flagged as not in contact. No heap allocation after construction.
+// samples of the gap are flagged as not in contact. A flag seen again after more than
+// merge_gap_s without a sample (a hole in the data) ends the stance and opens a new one at the
+// same sample (liftoff and touchdown both set). No heap allocation after construction.
 #pragma once
 
 #include <vector>
