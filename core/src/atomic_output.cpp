@@ -55,7 +55,8 @@ StagedDirectory::StagedDirectory(fs::path target) : target_(std::move(target)) {
   if (ec) throw InputError(ErrorKind::kIo, target_.string(), 0, 0, "cannot create parent folder: " + ec.message());
   staging_ = parentOrDot(target_) / ("." + target_.filename().string() + uniqueSuffix());
   fs::create_directories(staging_, ec);
-  if (ec) throw InputError(ErrorKind::kIo, staging_.string(), 0, 0, "cannot create staging folder: " + ec.message());
+  // The error names the target: the staging folder is an implementation detail.
+  if (ec) throw InputError(ErrorKind::kIo, target_.string(), 0, 0, "cannot create a staging folder beside it: " + ec.message());
 }
 
 StagedDirectory::~StagedDirectory() {

@@ -292,20 +292,44 @@ void copyRobotConfig(const Dataset& ds, const fs::path& staging) {
 
 }  // namespace
 
-void writeDataset(const Dataset& ds, const fs::path& dir) {
+void writeDataset(const Dataset& ds, const fs::path& dir) { writeDataset(ds, dir, {}); }
+
+void writeDataset(const Dataset& ds, const fs::path& dir, const std::vector<ExtraFile>& extra_files) {
   std::shared_ptr<const RobotModel> robot = ds.robot;
   if (!robot) robot = loadRobotForMeta(ds.meta, ds.dir.empty() ? dir : ds.dir);
+  for (const auto& f : extra_files) {
+    const fs::path rel = f.name;
+    bool inside = !f.name.empty() && rel.is_relative();
+    for (const auto& part : rel) inside = inside && part != "..";
+    if (!inside) throw std::invalid_argument("writeDataset: extra file '" + f.name + "' is not a path inside the dataset folder");
+  }
   // Everything goes into the staging folder, which is removed unless every file is complete.
   const fs::path target = dir;
   const std::string meta = metaYaml(ds.meta);
   StagedDirectory staged(target);
   const fs::path& st = staged.path();
-  writeFileAtomic(st / "meta.yaml", meta);
+  // A failure names the file at the target, not in the staging folder.
+  auto writeWhole = [&](const std::string& name, std::string_view content) {
+    try {
+      writeFileAtomic(st / name, content);
+    } catch (const InputError& e) {
+      throw InputError(e.kind(), (target / name).string(), 0, 0, e.message());
+    }
+  };
+  writeWhole("meta.yaml", meta);
   imuCsv(ds.imu, (target / "imu.csv").string(), st / "imu.csv");
   jointsCsv(ds.joints, *robot, (target / "joints.csv").string(), st / "joints.csv");
   if (ds.groundtruth) groundTruthCsv(*ds.groundtruth, (target / "groundtruth.csv").string(), st / "groundtruth.csv");
   if (ds.contacts) contactsCsv(*ds.contacts, *robot, (target / "contacts.csv").string(), st / "contacts.csv");
-  if (!ds.meta.robot_config.empty()) copyRobotConfig(ds, st);
+  if (!ds.meta.robot_config.empty()) {
+    try {
+      copyRobotConfig(ds, st);
+    } catch (const fs::filesystem_error& e) {
+      throw InputError(ErrorKind::kIo, (target / ds.meta.robot_config).string(), 0, 0,
+                       "cannot copy the robot config into the dataset: " + e.code().message());
+    }
+  }
+  for (const auto& f : extra_files) writeWhole(f.name, f.content);
   staged.commit();
 }
 

@@ -36,6 +36,16 @@ std::vector<InputError> validateDataset(const std::filesystem::path& dir);
 /// column); streams of inconsistent sizes throw std::invalid_argument.
 void writeDataset(const Dataset& dataset, const std::filesystem::path& dir);
 
+/// A file written into a dataset folder along with the dataset (e.g. `proprio import bag`'s
+/// feet.csv and import.json): `name` relative to the folder (no `..`), the whole content.
+struct ExtraFile {
+  std::string name;
+  std::string content;
+};
+/// writeDataset, with `extra_files` in the same atomic step (in the staging folder, renamed with
+/// it). Errors name the files at `dir`, never the staging folder.
+void writeDataset(const Dataset& dataset, const std::filesystem::path& dir, const std::vector<ExtraFile>& extra_files);
+
 /// Per-stream facts for `proprio validate`.
 struct StreamSummary {
   std::string file;
