@@ -1,0 +1,71 @@
+// proprio import bag BAG --map MAP.yaml --out DIR [--robot NAME|robot.yaml]
+//
+// Converts a ROS1 bag into a dataset folder by a map (datasets/bag/README.md, "Import a bag"):
+// proprio::bag::parseImportMap, importBag, writeImport. Prints per stream the topic, messages,
+// rows, duplicates dropped, messages sorted, rate, span and gaps (also in DIR/import.json). Any
+// problem is an InputError (exit code 2) and nothing is written to DIR.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "commands.hpp"
+#include "proprio/bag/bag_reader.hpp"
+#include "proprio/bag/import.hpp"
+#include "proprio/bag/import_map.hpp"
+#include "proprio/core/robot_loader.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ImportBagArgs {
+  std::string bag;
+  std::string map;
+  std::string out;
+  std::string robot;
+};
+
+void printReport(const proprio::bag::ImportReport& r, const std::string& out) {
+  std::printf("imported %s with %s (robot %s); t = stamp - %lld.%09lld s\n", r.bag.c_str(), r.map.c_str(), r.robot.c_str(),
+              static_cast<long long>(r.t_origin_ns / 1000000000), static_cast<long long>(r.t_origin_ns % 1000000000));
+  std::printf("  %-15s  %-20s  %-7s  %8s  %8s  %6s  %6s  %9s  %10s  %10s  %10s  %4s\n", "file", "topic", "time", "messages", "rows",
+              "dupl.", "sorted", "rate [Hz]", "first [s]", "last [s]", "span [s]", "gaps");
+  for (const auto& s : r.streams)
+    std::printf("  %-15s  %-20s  %-7s  %8zu  %8zu  %6zu  %6zu  %9.1f  %10.3f  %10.3f  %10.3f  %4zu\n", s.file.c_str(), s.topic.c_str(),
+                s.time == proprio::bag::TimeSource::kHeader ? "header" : "receive", s.messages, s.rows, s.duplicates, s.out_of_order,
+                s.rate_hz, s.t_first, s.t_last, s.t_last - s.t_first, s.gaps.size());
+  for (const auto& s : r.streams)
+    for (const auto& g : s.gaps) std::printf("  gap in %s: %.6f s after t = %.6f s\n", s.file.c_str(), g.length_s, g.t);
+  for (const auto& n : r.notes) std::printf("  note: %s\n", n.c_str());
+  std::printf("  wrote %s\n", out.c_str());
+}
+
+void runImportBag(const ImportBagArgs& a) {
+  proprio::bag::ImportMap map = proprio::bag::parseImportMap(a.map);
+  if (!a.robot.empty()) {
+    // --robot: a shipped robot's name, or a robot.yaml.
+    const auto names = proprio::shippedRobotNames();
+    map.robot = {};
+    if (std::find(names.begin(), names.end(), a.robot) != names.end()) map.robot.name = a.robot;
+    else map.robot.config = a.robot;
+  }
+  const proprio::bag::BagReader bag(a.bag);
+  const proprio::bag::ImportResult result = proprio::bag::importBag(bag, map);
+  proprio::bag::writeImport(result, a.out);
+  printReport(result.report, a.out);
+}
+
+PROPRIO_COMMAND({"import", "Convert a recording into a dataset folder (import bag: a ROS1 bag, by a map)", 16, [](CLI::App& sub) {
+                   sub.require_subcommand(1);
+                   CLI::App* bag = sub.add_subcommand("bag", "A ROS1 bag into a dataset folder, by a map (datasets/bag/README.md)");
+                   auto a = std::make_shared<ImportBagArgs>();
+                   bag->add_option("BAG", a->bag, "A ROS1 bag (format 2.0)")->required();
+                   bag->add_option("--map", a->map, "The map: topics and fields to streams and columns (datasets/bag/maps/)")->required();
+                   bag->add_option("--out", a->out, "Dataset folder to write")->required();
+                   bag->add_option("--robot", a->robot, "Overrides the map's robot: a shipped robot's name or a robot.yaml");
+                   bag->callback([a] { runImportBag(*a); });
+                 }});
+
+}  // namespace
