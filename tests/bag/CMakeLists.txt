@@ -22,3 +22,15 @@ add_dependencies(test_bag_cli proprio)
 target_compile_definitions(test_bag_cli PRIVATE PROPRIO_CLI="$<TARGET_FILE:proprio>"
                                                 PROPRIO_TEST_BAG_DIR="${PROPRIO_TEST_BAG_DIR}"
                                                 PROPRIO_MAKE_BAGS="${CMAKE_CURRENT_SOURCE_DIR}/make_bags.py")
+
+# proprio import bag: the library (parseImportMap, importBag) and the command, on the suite's bags,
+# the shipped maps (datasets/bag/maps) and a simulated log written into a bag by make_bags.py.
+proprio_test(NAME test_bag_import
+  SOURCES test_bag_import.cpp
+  DEPS proprio::bag proprio::datasets proprio_test_helpers nlohmann_json::nlohmann_json
+  TIMEOUT 300
+  PROPERTIES FIXTURES_REQUIRED proprio_bag_files)
+add_dependencies(test_bag_import proprio)
+target_compile_definitions(test_bag_import PRIVATE PROPRIO_CLI="$<TARGET_FILE:proprio>"
+                                                   PROPRIO_TEST_BAG_DIR="${PROPRIO_TEST_BAG_DIR}"
+                                                   PROPRIO_MAKE_BAGS="${CMAKE_CURRENT_SOURCE_DIR}/make_bags.py")

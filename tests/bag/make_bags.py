@@ -9,6 +9,15 @@
       OUT_DIR/expected.json: every message in receive-time order (stable in write order) with every
       leaf field as `path -> value`, taken from the messages after a serialize/deserialize round
       trip through genpy (so float32 fields hold their float32 values).
+      OUT_DIR/import_mixed.bag, import_cerberus.bag and import_expected.json: bags for
+      `proprio import bag` (HyQ joint names with renamed, reordered, signed and scaled joints, a
+      duplicated stamp, two messages received out of stamp order, a gap, three ground-truth types,
+      broken topics; a Cerberus-style Go1 layout with foot forces after the 12 efforts) and the
+      values the import must give, in dataset time (t = stamp - T0).
+  make_bags.py dataset DIR OUT.bag
+      A proprio dataset's imu.csv and joints.csv as /imu (sensor_msgs/Imu) and /joint_states
+      (sensor_msgs/JointState, the CSV's joint names and order), stamped T0 + t, received 0.5 ms
+      later.
   make_bags.py bench OUT.bag SECONDS COMPRESSION
       IMU and 12-joint JointState at 1 kHz for SECONDS (about 0.9 MB per second of log).
 """
@@ -21,7 +30,7 @@ import sys
 import genpy
 import genpy.dynamic
 import rosbag
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, TransformStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu, JointState
 
@@ -247,6 +256,7 @@ def write_suite(out_dir):
             for topic, t_ns, m in msgs:
                 bag.write(topic, m, t=stamp(t_ns))
         os.replace(path + ".tmp", path)
+    write_import_bags(out_dir)
     order = sorted(range(len(msgs)), key=lambda k: (msgs[k][1], k))
     expected = []
     for k in order:
@@ -258,6 +268,220 @@ def write_suite(out_dir):
     with open("%s/expected.json.tmp" % out_dir, "w") as f:
         json.dump(expected, f)
     os.replace("%s/expected.json.tmp" % out_dir, "%s/expected.json" % out_dir)
+
+
+# --- bags for `proprio import bag` -----------------------------------------------------------
+
+HYQ_JOINTS = ["lf_haa_joint", "lf_hfe_joint", "lf_kfe_joint", "rf_haa_joint", "rf_hfe_joint",
+              "rf_kfe_joint", "lh_haa_joint", "lh_hfe_joint", "lh_kfe_joint", "rh_haa_joint",
+              "rh_hfe_joint", "rh_kfe_joint"]
+# Per HyQ joint: (name in the bag, sign, scale, offset, tau_scale); the test's map says the same.
+MIXED_SOURCES = {
+    "lf_haa_joint": ("LF_HAA", -1.0, 1.0, 0.0, 1.0),
+    "lf_hfe_joint": ("LF_HFE", 1.0, 2.0, 0.1, 1.0),
+    "lf_kfe_joint": ("LF_KFE", -1.0, 0.5, -0.2, 4.0),
+    "rf_haa_joint": ("rf_haa_joint", 1.0, 1.0, 0.0, 1.0),
+}
+# The bag's name order: shuffled, with one joint the robot lacks.
+MIXED_NAME_ORDER = ["rh_kfe_joint", "LF_KFE", "extra_joint", "lh_haa_joint", "LF_HAA", "rf_hfe_joint",
+                    "rh_haa_joint", "LF_HFE", "lh_kfe_joint", "rf_kfe_joint", "rh_hfe_joint",
+                    "lh_hfe_joint", "rf_haa_joint"]
+MIXED_T = 0.25  # first stamp: T0 + 0.25 s
+GO1_SDK_JOINTS = JOINTS  # FR, FL, RR, RL; hip, thigh, calf
+GO1_FEET = ["FR", "FL", "RR", "RL"]
+
+
+def source_of(joint):
+    return MIXED_SOURCES.get(joint, (joint, 1.0, 1.0, 0.0, 1.0))
+
+
+def truth_joints(k):
+    """q, qd, tau of the 12 robot joints (HyQ or Go1 order by index j) at sample k."""
+    return ([0.1 * j + 0.001 * k for j in range(12)], [-0.2 * j + 0.01 * k for j in range(12)],
+            [1.5 * j - 0.003 * k for j in range(12)])
+
+
+def truth_imu(k):
+    return [0.01 * k, -0.02 * k, 0.5 + k], [0.1 * math.sin(0.3 * k), -0.3, 9.81 + 0.001 * k]
+
+
+def make_imu(seq, t_ns, gyro, acc):
+    m = Imu()
+    m.header.seq = seq
+    m.header.stamp = stamp(t_ns)
+    m.header.frame_id = "imu_link"
+    m.orientation.w = 1.0
+    m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = gyro
+    m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z = acc
+    return m
+
+
+def quat(k):
+    a = 0.05 * k
+    return [math.cos(a / 2), 0.0, math.sin(a / 2) * 0.6, math.sin(a / 2) * 0.8]  # w x y z, unit
+
+
+def write_import_bags(out_dir):
+    t0 = T0 * 10 ** 9
+    expected = {"hyq_joints": HYQ_JOINTS, "go1_joints": GO1_SDK_JOINTS, "go1_feet": GO1_FEET}
+    msgs = []  # (topic, receive ns, message)
+
+    # /imu, 100 Hz: k = 0..59 without 30..34 (a gap of 0.06 s); k = 10 published twice (the
+    # second copy, with other values, must be dropped); k = 20 and 21 received in swapped order.
+    imu_header, imu_receive = [], []
+    for k in range(60):
+        if 30 <= k < 35:
+            continue
+        st = t0 + int(round((MIXED_T + 0.01 * k) * 1e9))
+        rt = st + 2000000
+        if k == 20:
+            rt += 10000000 + 500000  # after k = 21
+        gyro, acc = truth_imu(k)
+        msgs.append(("/imu", rt, make_imu(k, st, gyro, acc)))
+        imu_header.append([(st - t0) / 1e9] + gyro + acc)
+        imu_receive.append([(rt - t0) / 1e9] + gyro + acc)
+        if k == 10:
+            rt2 = rt + 1000000
+            msgs.append(("/imu", rt2, make_imu(k, st, [9.0, 9.0, 9.0], [9.0, 9.0, 9.0])))
+            imu_receive.append([(rt2 - t0) / 1e9, 9.0, 9.0, 9.0, 9.0, 9.0, 9.0])
+    expected["mixed_imu_header"] = sorted(imu_header)
+    expected["mixed_imu_receive"] = sorted(imu_receive)
+
+    # /joint_states, 50 Hz, the names of MIXED_NAME_ORDER, values by MIXED_SOURCES' transforms.
+    joints_rows = []
+    for k in range(30):
+        st = t0 + int(round((MIXED_T + 0.02 * k) * 1e9))
+        q, qd, tau = truth_joints(k)
+        m = JointState()
+        m.header.seq = k
+        m.header.stamp = stamp(st)
+        m.name = list(MIXED_NAME_ORDER)
+        by_source = {}
+        for j, joint in enumerate(HYQ_JOINTS):
+            name, sign, scale, offset, tau_scale = source_of(joint)
+            by_source[name] = ((q[j] - offset) / (sign * scale), qd[j] / (sign * scale), tau[j] / (sign * tau_scale))
+        by_source["extra_joint"] = (7.0, 7.0, 7.0)
+        m.position = [by_source[n][0] for n in m.name]
+        m.velocity = [by_source[n][1] for n in m.name]
+        m.effort = [by_source[n][2] for n in m.name]
+        msgs.append(("/joint_states", st + 3000000, m))
+        joints_rows.append([(st - t0) / 1e9] + q + qd + tau)
+        # The same without efforts (joints.csv needs torques).
+        m2 = JointState()
+        m2.header = m.header
+        m2.name, m2.position, m2.velocity = list(m.name), list(m.position), list(m.velocity)
+        msgs.append(("/joint_states_no_effort", st + 3000000, m2))
+    expected["mixed_joints"] = joints_rows
+
+    # Ground truth at 10 Hz as PoseStamped, TransformStamped and Odometry.
+    gt_rows = []
+    for k in range(6):
+        st = t0 + int(round((MIXED_T + 0.1 * k) * 1e9))
+        p = [1.0 + 0.1 * k, -0.5 * k, 0.6 + 0.01 * k]
+        w, x, y, z = quat(k)
+        ps = PoseStamped()
+        ps.header.stamp = stamp(st)
+        ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = p
+        ps.pose.orientation.w, ps.pose.orientation.x, ps.pose.orientation.y, ps.pose.orientation.z = w, x, y, z
+        msgs.append(("/mocap", st + 1000, ps))
+        tf = TransformStamped()
+        tf.header.stamp = stamp(st)
+        tf.child_frame_id = "trunk"
+        tf.transform.translation.x, tf.transform.translation.y, tf.transform.translation.z = p
+        tf.transform.rotation.w, tf.transform.rotation.x, tf.transform.rotation.y, tf.transform.rotation.z = w, x, y, z
+        msgs.append(("/gt_tf", st + 1000, tf))
+        od = Odometry()
+        od.header.stamp = stamp(st)
+        od.pose.pose.position.x, od.pose.pose.position.y, od.pose.pose.position.z = p
+        od.pose.pose.orientation.w, od.pose.pose.orientation.x, od.pose.pose.orientation.y, od.pose.pose.orientation.z = w, x, y, z
+        msgs.append(("/gt_odom", st + 1000, od))
+        gt_rows.append([(st - t0) / 1e9] + p + [w, x, y, z])
+    expected["mixed_groundtruth"] = gt_rows
+
+    # Broken IMU topics: a NaN in message 4; header stamps left at zero.
+    for k in range(5):
+        st = t0 + int(round((MIXED_T + 0.01 * k) * 1e9))
+        gyro, acc = truth_imu(k)
+        if k == 3:
+            gyro = [0.0, float("nan"), 0.0]
+        msgs.append(("/imu_nan", st + 5000, make_imu(k, st, gyro, acc)))
+        msgs.append(("/imu_unstamped", st + 5000, make_imu(k, 0, *truth_imu(k))))
+
+    with rosbag.Bag(out_dir + "/import_mixed.bag.tmp", "w", compression="lz4", chunk_threshold=8192) as bag:
+        for topic, rt, m in msgs:
+            bag.write(topic, m, t=stamp(rt))
+    os.replace(out_dir + "/import_mixed.bag.tmp", out_dir + "/import_mixed.bag")
+
+    # Cerberus-style Go1: /imu and /joint_states whose effort has the 12 torques, then the four
+    # foot forces (FR, FL, RR, RL); joints in the Unitree SDK order.
+    msgs = []
+    go1_joints, go1_feet, go1_imu = [], [], []
+    for k in range(40):
+        st = t0 + int(round((MIXED_T + 0.01 * k) * 1e9))
+        gyro, acc = truth_imu(k)
+        msgs.append(("/imu", st + 1000, make_imu(k, st, gyro, acc)))
+        go1_imu.append([(st - t0) / 1e9] + gyro + acc)
+        if k % 2 == 0:
+            q, qd, tau = truth_joints(k)
+            feet = [100.0 + k, 200.0 - k, 50.0 + 0.5 * k, 0.0 if k < 10 else 80.0]
+            m = JointState()
+            m.header.stamp = stamp(st)
+            m.name = list(GO1_SDK_JOINTS) + [f + "_foot" for f in GO1_FEET]
+            m.position = q + [0.0] * 4
+            m.velocity = qd + [0.0] * 4
+            m.effort = tau + feet
+            msgs.append(("/joint_states", st + 2000, m))
+            go1_joints.append([(st - t0) / 1e9] + q + qd + tau)
+            go1_feet.append([(st - t0) / 1e9] + feet)
+    expected["go1_imu"] = go1_imu
+    expected["go1_joints_rows"] = go1_joints
+    expected["go1_feet_rows"] = go1_feet
+    with rosbag.Bag(out_dir + "/import_cerberus.bag.tmp", "w", compression="none") as bag:
+        for topic, rt, m in msgs:
+            bag.write(topic, m, t=stamp(rt))
+    os.replace(out_dir + "/import_cerberus.bag.tmp", out_dir + "/import_cerberus.bag")
+
+    with open(out_dir + "/import_expected.json.tmp", "w") as f:
+        json.dump(expected, f)
+    os.replace(out_dir + "/import_expected.json.tmp", out_dir + "/import_expected.json")
+
+
+def read_csv(path):
+    with open(path) as f:
+        lines = f.read().lstrip("\ufeff").splitlines()
+    header = lines[0].split(",")
+    return header, [[float(x) for x in line.split(",")] for line in lines[1:] if line]
+
+
+def write_from_dataset(dataset_dir, out_path):
+    """imu.csv and joints.csv of a proprio dataset as /imu and /joint_states."""
+    t0 = T0 * 10 ** 9
+    ih, imu = read_csv(dataset_dir + "/imu.csv")
+    jh, joints = read_csv(dataset_dir + "/joints.csv")
+    names = [c[:-2] for c in jh if c.endswith(".q")]
+    col = {c: i for i, c in enumerate(jh)}
+    icol = {c: i for i, c in enumerate(ih)}
+    msgs = []
+    for k, r in enumerate(imu):
+        st = t0 + int(round(r[icol["t"]] * 1e9))
+        gyro = [r[icol["gyro_x"]], r[icol["gyro_y"]], r[icol["gyro_z"]]]
+        acc = [r[icol["acc_x"]], r[icol["acc_y"]], r[icol["acc_z"]]]
+        msgs.append(("/imu", st + 500000, make_imu(k, st, gyro, acc)))
+    for k, r in enumerate(joints):
+        st = t0 + int(round(r[col["t"]] * 1e9))
+        m = JointState()
+        m.header.seq = k
+        m.header.stamp = stamp(st)
+        m.name = list(names)
+        m.position = [r[col[n + ".q"]] for n in names]
+        m.velocity = [r[col[n + ".qd"]] for n in names]
+        m.effort = [r[col[n + ".tau"]] for n in names]
+        msgs.append(("/joint_states", st + 500000, m))
+    msgs.sort(key=lambda x: x[1])
+    with rosbag.Bag(out_path + ".tmp", "w", compression="lz4") as bag:
+        for topic, rt, m in msgs:
+            bag.write(topic, m, t=stamp(rt))
+    os.replace(out_path + ".tmp", out_path)
 
 
 def write_bench(path, seconds, compression):
@@ -272,6 +496,8 @@ def write_bench(path, seconds, compression):
 if __name__ == "__main__":
     if len(sys.argv) == 3 and sys.argv[1] == "suite":
         write_suite(sys.argv[2])
+    elif len(sys.argv) == 4 and sys.argv[1] == "dataset":
+        write_from_dataset(sys.argv[2], sys.argv[3])
     elif len(sys.argv) == 5 and sys.argv[1] == "bench":
         write_bench(sys.argv[2], float(sys.argv[3]), sys.argv[4])
     else:
