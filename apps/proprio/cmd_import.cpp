@@ -14,6 +14,7 @@
 #include "proprio/bag/bag_reader.hpp"
 #include "proprio/bag/import.hpp"
 #include "proprio/bag/import_map.hpp"
+#include "proprio/core/error.hpp"
 #include "proprio/core/robot_loader.hpp"
 
 namespace {
@@ -48,8 +49,16 @@ void runImportBag(const ImportBagArgs& a) {
     // --robot: a shipped robot's name, or a robot.yaml.
     const auto names = proprio::shippedRobotNames();
     map.robot = {};
-    if (std::find(names.begin(), names.end(), a.robot) != names.end()) map.robot.name = a.robot;
-    else map.robot.config = a.robot;
+    if (std::find(names.begin(), names.end(), a.robot) != names.end()) {
+      map.robot.name = a.robot;
+    } else if (fs::is_regular_file(a.robot)) {
+      map.robot.config = a.robot;
+    } else {
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      throw proprio::InputError(proprio::ErrorKind::kIo, a.robot, 0, 0,
+                                "--robot: neither a shipped robot (" + list + ") nor an existing robot.yaml");
+    }
   }
   const proprio::bag::BagReader bag(a.bag);
   const proprio::bag::ImportResult result = proprio::bag::importBag(bag, map);

@@ -516,6 +516,8 @@ TEST(BagImportErrors, ExitTwoWithMessageAndNoOutput) {
        {"error [bad-value]: imu.mount: the robot has no IMU 'kvh' (its IMUs: kvh1775, gx5)"}},
       {"no imu mount", mixed, std::regex_replace(mixedMap(""), std::regex(", mount: kvh1775"), ""),
        {"error [missing-key]: imu: give 'mount' (an IMU of the robot config: kvh1775, gx5)"}},
+      {"--robot neither a name nor a file", mixed, mixedMap(""), {"nope.yaml: error [io]: --robot: neither a shipped robot (hyq) nor an existing robot.yaml"},
+       "--robot nope.yaml"},
       {"foot field index out of range", bagPath("basic_none.bag"),
        "robot: {config: go1/robot.yaml}\nimu: {topic: /imu}\njoints: {topic: /joint_states}\nfeet:\n  topic: /low_state\n  time: header\n"
        "  legs: [{leg: FR, force: 'footForce[0]'}, {leg: FL, force: 'footForce[1]'}, {leg: RR, force: 'footForce[9]'}, "
