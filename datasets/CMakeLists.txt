@@ -12,6 +12,7 @@ proprio_library(NAME datasets
     src/summary.cpp
     src/playback.cpp
     src/stream.cpp
+    src/faults.cpp
   DEPS proprio::legged)
 
 # The simulator (proprio::sim), the evaluation tools (proprio::eval) and the ROS bag reader

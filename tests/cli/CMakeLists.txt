@@ -2,3 +2,8 @@
 proprio_test(NAME test_cli SOURCES test_cli.cpp DEPS proprio::datasets TIMEOUT 300)
 add_dependencies(test_cli proprio)
 target_compile_definitions(test_cli PRIVATE PROPRIO_CLI="$<TARGET_FILE:proprio>")
+
+# Sensor faults x estimators: `proprio faults` copies of a simulated log, re-estimated (the README's table).
+proprio_test(NAME test_faults SOURCES test_faults.cpp DEPS proprio::datasets proprio::eval nlohmann_json::nlohmann_json TIMEOUT 600)
+add_dependencies(test_faults proprio)
+target_compile_definitions(test_faults PRIVATE PROPRIO_CLI="$<TARGET_FILE:proprio>")

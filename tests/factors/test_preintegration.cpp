@@ -218,5 +218,68 @@ TEST(Preintegration, OptionsValidate) {
   EXPECT_THROW(o.validate(), InputError);
 }
 
+
+// A held reading across a hole in the IMU stream (legged/gap.hpp): alone, it keeps the attitude
+// and the velocity (with the specific force of a base at rest) and its covariance is the hold's
+// random walks; inside an interval, the bias Jacobians stay the exact derivatives of the
+// recursion (central differences of re-integration), the hold adding no bias dependence of its own.
+TEST(Preintegration, HeldReadingKeepsAttitudeAndVelocityWithTheWalksCovariance) {
+  PreintegrationOptions o = mountedOptions(true);
+  o.hold_attitude_walk = 0.03;
+  o.hold_velocity_walk = 0.4;
+  const Mat3 R_w_b = expSO3(Vec3(0.1, -0.2, 0.7));
+  const Vec3 p_w_b(1.0, 2.0, 0.5), v_w_b(0.3, -0.1, 0.05);
+  const double dt = 2.0;
+  ImuPreintegration pre(&o, Vec3(0.01, 0.0, 0.0), Vec3(0.1, 0.0, 0.0));
+  pre.integrateHeld(-(R_w_b.transpose() * o.g_w), dt);
+  const PredictedState x = pre.predict(R_w_b, p_w_b, v_w_b, pre.biasGyroLin(), pre.biasAccLin());
+  EXPECT_LT(rotationAngleBetween(x.R_w_b, R_w_b), 1e-12);
+  EXPECT_LT((x.v_w_b - v_w_b).norm(), 1e-12);
+  EXPECT_LT((x.p_w_b - (p_w_b + dt * v_w_b)).norm(), 1e-12);
+  const Mat9& P = pre.covariance();
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(P(i, i), 0.03 * 0.03 * dt, 1e-12);
+    EXPECT_NEAR(P(3 + i, 3 + i), 0.4 * 0.4 * dt, 1e-12);
+    EXPECT_NEAR(P(6 + i, 6 + i), 0.4 * 0.4 * dt * dt * dt / 4.0, 1e-12);  // the discrete recursion's
+  }
+  EXPECT_LT(pre.dv_dbg().norm() + pre.dv_dba().norm() + pre.dR_dbg().norm(), 1e-15);  // no reading, no bias
+}
+
+TEST(Preintegration, BiasJacobiansAcrossAHeldReadingMatchNumericalDifferences) {
+  const PreintegrationOptions o = mountedOptions(true);
+  const AnalyticTrajectory traj;
+  const Vec3 bg0(0.01, -0.02, 0.005), ba0(0.1, 0.05, -0.2);
+  ImuPreintegration pre(&o, bg0, ba0);
+  for (int k = 0; k < 300; ++k) {
+    if (k == 150) pre.integrateHeld(Vec3(0.3, -0.2, 9.7), 0.7);
+    const ImuReading m = traj.imu(o.mount, 0.1 + k * 1e-3, o.g_w);
+    pre.integrate(m.gyro + bg0, m.acc + ba0, Vec3::Zero(), 1e-3);
+  }
+  ImuPreintegration probe = pre;
+  const double h = 1e-6;
+  Mat3 nRg, nvg, nva, npg, npa;
+  for (int c = 0; c < 3; ++c) {
+    const Vec3 e = Vec3::Unit(c) * h;
+    probe.reintegrate(bg0 + e, ba0);
+    const Mat3 Rp = probe.deltaR();
+    const Vec3 vp = probe.deltaV(), pp = probe.deltaP();
+    probe.reintegrate(bg0 - e, ba0);
+    nRg.col(c) = (logSO3(pre.deltaR().transpose() * Rp) - logSO3(pre.deltaR().transpose() * probe.deltaR())) / (2 * h);
+    nvg.col(c) = (vp - probe.deltaV()) / (2 * h);
+    npg.col(c) = (pp - probe.deltaP()) / (2 * h);
+    probe.reintegrate(bg0, ba0 + e);
+    const Vec3 va = probe.deltaV(), pa = probe.deltaP();
+    probe.reintegrate(bg0, ba0 - e);
+    nva.col(c) = (va - probe.deltaV()) / (2 * h);
+    npa.col(c) = (pa - probe.deltaP()) / (2 * h);
+  }
+  EXPECT_LT((nRg - pre.dR_dbg()).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT((nvg - pre.dv_dbg()).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT((nva - pre.dv_dba()).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT((npg - pre.dp_dbg()).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT((npa - pre.dp_dba()).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_GT(pre.dp_dbg().norm(), 1e-2);  // the hold carries the first half's dependence over 0.7 s
+}
+
 }  // namespace
 }  // namespace proprio::factors

@@ -44,6 +44,25 @@ TEST(LtvKf, DiscretisationIsExact) {
   EXPECT_LT((kf.covariance() - Q).norm(), 1e-8 * Q.norm());
 }
 
+// Across a hole the KF holds: u = 0 and the velocity random walk in place of s_a.
+TEST(LtvKf, HoldIsTheConstantVelocityModelWithTheWalk) {
+  LtvKfOptions o;
+  LtvKalmanFilter kf(o);
+  kf.reset(Vec3(1, 2, 3), Vec3(0.1, -0.2, 0.3));
+  const Mat6 P0 = kf.covariance();
+  const double dt = 2.0, w = 0.5;
+  kf.hold(dt, w);
+  EXPECT_LT((kf.position() - (Vec3(1, 2, 3) + dt * Vec3(0.1, -0.2, 0.3))).norm(), 1e-12);
+  EXPECT_LT((kf.velocity() - Vec3(0.1, -0.2, 0.3)).norm(), 1e-12);
+  Mat6 F = Mat6::Identity();
+  F.topRightCorner<3, 3>() = dt * Mat3::Identity();
+  Mat6 Q = Mat6::Zero();
+  Q.topLeftCorner<3, 3>() = w * w * dt * dt * dt / 3.0 * Mat3::Identity();
+  Q.topRightCorner<3, 3>() = Q.bottomLeftCorner<3, 3>() = w * w * dt * dt / 2.0 * Mat3::Identity();
+  Q.bottomRightCorner<3, 3>() = w * w * dt * Mat3::Identity();
+  EXPECT_LT((kf.covariance() - (F * P0 * F.transpose() + Q)).cwiseAbs().maxCoeff(), 1e-12);
+}
+
 TEST(LtvKf, VelocityUpdateEqualsTheTextbookJosephForm) {
   // The blockwise update (closed-form S^-1, Joseph form written out for H = [0 I]) against the
   // dense textbook form: K = P H^T (H P H^T + R)^-1 by Cholesky, P = (I - K H) P (I - K H)^T +

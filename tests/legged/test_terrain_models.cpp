@@ -6,11 +6,52 @@
 
 #include "proprio/core/error.hpp"
 #include "proprio/legged/compliance.hpp"
+#include "proprio/legged/sample.hpp"
 #include "proprio/legged/stance.hpp"
 #include "proprio/legged/terrain_map.hpp"
 
 namespace proprio::legged {
 namespace {
+
+// A hole in the data (no sample for longer than the merge gap) ends a stance even when the flag
+// is on at both sides: the stance closes and a new one opens at the same sample.
+TEST(StanceTracker, AHoleInTheDataEndsTheStanceAndOpensANewOne) {
+  StanceOptions o;
+  o.merge_gap_s = 0.08;
+  StanceTracker tr(1, o);
+  const bool on[1] = {true};
+  for (int k = 0; k <= 100; ++k) tr.update(1e-3 * k, on);
+  const long long first = tr.leg(0).id;
+  tr.update(0.1 + 0.05, on);  // a 50 ms hole: shorter than the merge gap, the stance goes on
+  EXPECT_FALSE(tr.leg(0).liftoff);
+  EXPECT_EQ(tr.leg(0).id, first);
+  tr.update(0.15 + 2.0, on);  // a 2 s hole
+  const StanceState& s = tr.leg(0);
+  EXPECT_TRUE(s.liftoff);
+  EXPECT_TRUE(s.touchdown);
+  EXPECT_EQ(s.ended_id, first);
+  EXPECT_EQ(s.id, first + 1);
+  EXPECT_TRUE(s.in_stance);
+  EXPECT_NEAR(s.t_touchdown, 2.15, 1e-12);
+}
+
+// Samples beyond what any sensor reads are invalid (rejected by every estimator), as are NaNs.
+TEST(LeggedSample, ValuesBeyondTheSensorLimitsAreInvalid) {
+  LeggedSample s(3);
+  EXPECT_TRUE(s.valid(3));
+  s.acc = Vec3(0.0, 0.0, 1e200);
+  EXPECT_FALSE(s.valid(3));
+  s.acc = Vec3(0.0, 0.0, SampleLimits::kAcc);
+  EXPECT_TRUE(s.valid(3));
+  s.gyro.x() = 2.0 * SampleLimits::kGyro;
+  EXPECT_FALSE(s.valid(3));
+  s.gyro.x() = 0.0;
+  s.tau(1) = std::nan("");
+  EXPECT_FALSE(s.valid(3));
+  s.tau(1) = 0.0;
+  s.joints_dt = INFINITY;
+  EXPECT_FALSE(s.valid(3));
+}
 
 TEST(StanceTracker, ShortDropsDoNotSplitAStanceAndIdsIncrease) {
   StanceOptions o;
