@@ -34,6 +34,7 @@
 
 #include "commands.hpp"
 #include "estimators.hpp"
+#include "proprio/legged/sensor_monitor.hpp"
 #include "proprio/core/atomic_output.hpp"
 #include "proprio/core/error.hpp"
 #include "proprio/core/yaml_util.hpp"
@@ -57,6 +58,19 @@ std::vector<std::string> warningsOf(const nlohmann::json& st) {
   }
   if (const double n = num("joint_gap_samples"); n > 0) {
     std::snprintf(buf, sizeof buf, "%.0f samples inside holes of the joint stream: no contact or leg odometry from them", n);
+    out.emplace_back(buf);
+  }
+  if (const double n = num("imu_saturations"); n > 0) {
+    std::snprintf(buf, sizeof buf, "%.0f episode%s of a gyro or accelerometer axis stuck at its extreme (saturated)", n,
+                  n == 1 ? "" : "s");
+    out.emplace_back(buf);
+  }
+  if (const double n = num("dead_torques"); n > 0) {
+    std::snprintf(buf, sizeof buf, "%.0f episode%s of a joint torque reading exactly 0 (a dead channel)", n, n == 1 ? "" : "s");
+    out.emplace_back(buf);
+  }
+  if (const double n = num("encoder_spikes"); n > 0) {
+    std::snprintf(buf, sizeof buf, "%.0f joint angle step%s faster than any actuator (encoder spikes)", n, n == 1 ? "" : "s");
     out.emplace_back(buf);
   }
   if (const double n = num("rejected_samples"); n > 0) {
@@ -313,14 +327,20 @@ class RunCommand {
     try {
       const std::unique_ptr<proprio::legged::Estimator> est = e.make(head_, section, args_.config, r.used_config);
       proprio::legged::LeggedSample sample(head_.robot->numJoints());
+      proprio::legged::SensorMonitor monitor(head_.robot->numJoints());
       std::size_t k = 0;
       const auto next = [&](proprio::legged::LeggedSample& s) {
         if (!sensors.next(s)) return false;
+        if (s.valid(head_.robot->numJoints())) monitor.update(s);
         if (++k % 2048 == 0) bar(sensors.progress());
         return true;
       };
       proprio::legged::runEstimator(*est, sample, next, *sink);
       r.stats = proprio::cli::statisticsJson(*est);
+      const proprio::legged::SensorHealth& h = monitor.health();
+      r.stats["imu_saturations"] = h.imu_saturations;
+      r.stats["dead_torques"] = h.dead_torques;
+      r.stats["encoder_spikes"] = h.encoder_spikes;
     } catch (...) {
       estimator_error = std::current_exception();
     }

@@ -14,4 +14,5 @@ proprio_library(NAME legged
     src/terrain_map.cpp
     src/stance.cpp
     src/gap.cpp
+    src/sensor_monitor.cpp
   DEPS proprio::core)

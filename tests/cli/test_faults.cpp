@@ -4,13 +4,17 @@
 // every estimator: the run succeeds (the writers refuse any non-finite value, so every output is
 // finite), the holes are counted and warned about in run.json, and the errors that can recover
 // do: velocity and tilt RMS over [end + 4, end + 5] s of the fault are within twice their level
-// over the 5 s before it (plus a floor: 0.02 m/s, 0.05 deg). Position does not recover (what was
+// over the 5 s before it (plus a floor: 0.02 m/s, 0.05 deg); a fault over the whole log (a sensor
+// range the motion exceeds) is compared with the run without it over [14, 15] s. The faults the
+// sensor monitor (legged/sensor_monitor.hpp) or the estimators detect are counted in run.json and
+// warned about. Position does not recover (what was
 // lost in a hole is lost): the z error the fault added (change of the z error from before the
 // fault to 4 s after it, minus the same change without the fault, in mm) is printed, not
 // bounded. The table printed is the README's.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -49,13 +53,25 @@ const std::vector<FaultCase>& cases() {
       {"joint_gap_0.5s", "{kind: joint_gap, t: 10, duration: 0.5}", 10.5, "joint_gap_samples"},
       {"clock_jump_1s", "{kind: clock_jump, t: 10, jump: 1}", 11.0, "time_gaps"},
       {"stuck_encoder_1s", "{kind: stuck_encoder, t: 10, duration: 1, joint: lf_kfe_joint}", 11.0, nullptr},
-      {"encoder_spike", "{kind: encoder_spike, t: 10, joint: lf_kfe_joint, value: 0.5}", 10.0, nullptr},
-      {"dead_torque_1s", "{kind: dead_torque, t: 10, duration: 1, joint: all}", 11.0, nullptr},
+      {"encoder_spike", "{kind: encoder_spike, t: 10, joint: lf_kfe_joint, value: 0.5}", 10.0, "encoder_spikes"},
+      {"dead_torque_1s", "{kind: dead_torque, t: 10, duration: 1, joint: all}", 11.0, "dead_torques"},
       // The trot in place turns at about 1e-3 rad/s: a range of 5e-4 rad/s clips most readings.
       {"gyro_saturation_1s", "{kind: gyro_saturation, t: 10, duration: 1, value: 0.0005}", 11.0, nullptr},
       {"acc_saturation_1s", "{kind: acc_saturation, t: 10, duration: 1, value: 10.5}", 11.0, nullptr},
+      // A sensor whose range the trot exceeds, the whole log (the monitor sees it sit at its range).
+      {"acc_range_10.5", "{kind: acc_saturation, t: 0, duration: 100, value: 10.5}", 0.0, "imu_saturations"},
   };
   return c;
+}
+
+/// Recoveries not met today, printed NOT and asserted not met (so that a fix shows): an
+/// accelerometer clipped at 10.5 m/s^2 for the whole log (every stance impact clips) biases the
+/// terrain-aware variants' velocity on the home engine (filter_terrain 0.19 m/s RMS against 0.013,
+/// smoother_terrain 0.046): the clipped samples carry no flag, so they enter at full weight.
+bool knownUnmet(const std::string& key) {
+  static const std::vector<std::string> list = {"home_rigid/acc_range_10.5/filter_terrain",
+                                                "home_rigid/acc_range_10.5/smoother_terrain"};
+  return std::find(list.begin(), list.end(), key) != list.end();
 }
 
 struct Errors {
@@ -124,6 +140,13 @@ TEST_P(Faults, EveryEstimatorSurvivesEveryFaultAndRecovers) {
   const proprio::data::Dataset clean = proprio::data::readDataset(log);
   out = runCommand(kCli + " run --dataset " + log + " --estimator all --out " + (base / "clean").string(), code);
   ASSERT_EQ(code, 0) << out;
+  {
+    // No fault, no warning (the monitor's rules do not fire on a healthy log).
+    std::ifstream rj(base / "clean" / "run.json");
+    const nlohmann::json run = nlohmann::json::parse(rj);
+    EXPECT_TRUE(run["dataset_warnings"].empty()) << run["dataset_warnings"].dump();
+    for (const std::string& e : kEstimators) EXPECT_TRUE(run["estimators"][e]["warnings"].empty()) << e << ": " << run["estimators"][e]["warnings"].dump();
+  }
 
   std::printf("\n%s engine, %s ground, trotting in place:\n| fault | %s |\n|---|", lc.engine.c_str(), lc.terrain.c_str(),
               "filter | filter_terrain | smoother | smoother_terrain | batch | batch_terrain");
@@ -152,13 +175,22 @@ TEST_P(Faults, EveryEstimatorSurvivesEveryFaultAndRecovers) {
         EXPECT_GT(entry["stats"].value(fc.counted, 0.0), 0.0) << fc.name << " / " << e << ": " << fc.counted;
         EXPECT_FALSE(entry["warnings"].empty()) << fc.name << " / " << e << ": a warning in run.json";
       }
-      const Errors r = errorsOf(*faulty.groundtruth, dir / "run" / e / "trajectory.csv", kFaultT, fc.end_s);
-      const bool v_ok = r.v_post <= 2.0 * r.v_pre + 0.02;
-      const bool t_ok = r.tilt_post <= 2.0 * r.tilt_pre + 0.05;
-      EXPECT_TRUE(v_ok) << fc.name << " / " << e << ": velocity RMS " << r.v_post << " m/s after, " << r.v_pre << " before";
-      EXPECT_TRUE(t_ok) << fc.name << " / " << e << ": tilt RMS " << r.tilt_post << " deg after, " << r.tilt_pre << " before";
+      const bool whole_log = fc.end_s <= 0.0;  // no before and after: against the run without the fault
+      const Errors r = whole_log ? errorsOf(*faulty.groundtruth, dir / "run" / e / "trajectory.csv", 15.0, 10.0)
+                                 : errorsOf(*faulty.groundtruth, dir / "run" / e / "trajectory.csv", kFaultT, fc.end_s);
+      const Errors c0 = errorsOf(*clean.groundtruth, base / "clean" / e / "trajectory.csv", 15.0, 10.0);
+      const double v_ref = whole_log ? c0.v_post : r.v_pre, t_ref = whole_log ? c0.tilt_post : r.tilt_pre;
+      const bool v_ok = r.v_post <= 2.0 * v_ref + 0.02;
+      const bool t_ok = r.tilt_post <= 2.0 * t_ref + 0.05;
+      const std::string key = lc.engine + "_" + lc.terrain + "/" + fc.name + "/" + e;
+      if (knownUnmet(key)) {
+        EXPECT_FALSE(v_ok && t_ok) << key << " is listed as not met but is met now";
+      } else {
+        EXPECT_TRUE(v_ok) << key << ": velocity RMS " << r.v_post << " m/s after, " << v_ref << " before";
+        EXPECT_TRUE(t_ok) << key << ": tilt RMS " << r.tilt_post << " deg after, " << t_ref << " before";
+      }
       // The z error the fault added: across the same window, against the run without it.
-      const Errors c = errorsOf(*clean.groundtruth, base / "clean" / e / "trajectory.csv", kFaultT, fc.end_s);
+      const Errors c = whole_log ? c0 : errorsOf(*clean.groundtruth, base / "clean" / e / "trajectory.csv", kFaultT, fc.end_s);
       std::printf(" %s %+.0f |", v_ok && t_ok ? "ok" : "NOT", 1e3 * (r.dz_fault - c.dz_fault));
     }
     std::printf("\n");

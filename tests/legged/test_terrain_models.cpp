@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "proprio/core/error.hpp"
 #include "proprio/legged/compliance.hpp"
 #include "proprio/legged/sample.hpp"
+#include "proprio/legged/sensor_monitor.hpp"
 #include "proprio/legged/stance.hpp"
 #include "proprio/legged/terrain_map.hpp"
 
@@ -33,6 +35,36 @@ TEST(StanceTracker, AHoleInTheDataEndsTheStanceAndOpensANewOne) {
   EXPECT_EQ(s.id, first + 1);
   EXPECT_TRUE(s.in_stance);
   EXPECT_NEAR(s.t_touchdown, 2.15, 1e-12);
+}
+
+// The sensor monitor counts clipped IMU axes, dead torque channels and encoder spikes, and stays
+// quiet on a live quantised sensor (its noise does not repeat its largest reading exactly).
+TEST(SensorMonitor, CountsClippingDeadTorqueAndSpikesNotQuantisedRest) {
+  SensorMonitor m(2);
+  LeggedSample s(2);
+  const double lsb = 0.0048;  // a 16-bit accelerometer at +-16 g, with 2 LSB of noise
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 2.0 * lsb);
+  for (int k = 0; k < 2000; ++k) {
+    s.t = 1e-3 * k;
+    s.acc = Vec3(0.0, 0.0, lsb * std::round((9.81 + 0.6 * std::sin(0.02 * k) + noise(rng)) / lsb));
+    s.tau = Eigen::Vector2d(5.0 + std::sin(0.01 * k), 3.0);
+    s.q = Eigen::Vector2d(0.3 * std::sin(0.005 * k), 0.1);
+    m.update(s);
+  }
+  EXPECT_EQ(m.health().imu_saturations, 0);
+  EXPECT_EQ(m.health().dead_torques, 0);
+  EXPECT_EQ(m.health().encoder_spikes, 0);
+  for (int k = 2000; k < 2100; ++k) {  // acc z at 12.0 (above every earlier reading), for 5 samples twice
+    s.t = 1e-3 * k;
+    s.acc.z() = (k % 50) < 5 ? 12.0 : 9.8;
+    s.tau(1) = k >= 2020 && k < 2090 ? 0.0 : 3.0;  // 70 ms of a dead channel
+    s.q(0) = k == 2050 ? 1.5 : 0.3 * std::sin(0.005 * k);  // a 1.2 rad step, and back
+    m.update(s);
+  }
+  EXPECT_EQ(m.health().imu_saturations, 2);
+  EXPECT_EQ(m.health().dead_torques, 1);
+  EXPECT_EQ(m.health().encoder_spikes, 2);
 }
 
 // Samples beyond what any sensor reads are invalid (rejected by every estimator), as are NaNs.

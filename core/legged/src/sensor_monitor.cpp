@@ -1,0 +1,75 @@
+#include "proprio/legged/sensor_monitor.hpp"
+
+#include <cmath>
+
+#include "proprio/core/error.hpp"
+
+namespace proprio::legged {
+
+void SensorMonitorOptions::validate() const {
+  if (!(std::isfinite(flat_s) && flat_s > 0.0))
+    throw InputError(ErrorKind::kBadOption, "sensor_monitor", 0, 0, "flat_s must be > 0 [s]");
+  if (!(std::isfinite(max_joint_rate) && max_joint_rate > 0.0))
+    throw InputError(ErrorKind::kBadOption, "sensor_monitor", 0, 0, "max_joint_rate must be > 0 [rad/s]");
+  if (!(std::isfinite(warmup_s) && warmup_s >= 0.0))
+    throw InputError(ErrorKind::kBadOption, "sensor_monitor", 0, 0, "warmup_s must be >= 0 [s]");
+  if (saturation_repeats < 2)
+    throw InputError(ErrorKind::kBadOption, "sensor_monitor", 0, 0, "saturation_repeats must be >= 2");
+}
+
+SensorMonitor::SensorMonitor(int num_joints, const SensorMonitorOptions& options)
+    : options_((options.validate(), options)),
+      nj_(num_joints),
+      tau_(static_cast<std::size_t>(num_joints)),
+      q_prev_(Eigen::VectorXd::Zero(num_joints)),
+      tau_seen_(static_cast<std::size_t>(num_joints), false) {}
+
+bool SensorMonitor::flatRun(Channel& c, double t, bool flat) {
+  if (!flat) {
+    c.in_run = false;
+    c.reported = false;
+    return false;
+  }
+  if (!c.in_run) {
+    c.in_run = true;
+    c.reported = false;
+    c.run_start = t;
+  }
+  if (!c.reported && t - c.run_start >= options_.flat_s) {
+    c.reported = true;
+    return true;
+  }
+  return false;
+}
+
+void SensorMonitor::update(const LeggedSample& s) {
+  if (s.q.size() != nj_ || s.tau.size() != nj_) return;
+  for (int a = 0; a < 6; ++a) {
+    Channel& c = imu_[a];
+    const double v = a < 3 ? s.gyro[a] : s.acc[a - 3];
+    // Repeats of the previous value at the axis' largest magnitude so far.
+    // (Not in the first warmup_s: the largest magnitude so far is still the first readings'.)
+    const bool at_extreme = started_ && s.t - t_first_ >= options_.warmup_s && v == c.last && v != 0.0 &&
+                            std::abs(v) >= c.max_abs;
+    c.repeats = at_extreme ? c.repeats + 1 : 1;
+    if (c.repeats == options_.saturation_repeats) ++health_.imu_saturations;
+    c.last = v;
+    c.max_abs = std::max(c.max_abs, std::abs(v));
+  }
+  const double dt = s.t - t_prev_;
+  for (int j = 0; j < nj_; ++j) {
+    const auto ju = static_cast<std::size_t>(j);
+    const double tau = s.tau[j];
+    if (flatRun(tau_[ju], s.t, tau_seen_[ju] && tau == 0.0)) ++health_.dead_torques;
+    if (tau != 0.0) tau_seen_[ju] = true;
+    // A spike: a step in q no actuator makes, over a step that is not a hole in the data.
+    if (started_ && dt > 0.0 && s.joints_dt <= 0.05 && std::abs(s.q[j] - q_prev_[j]) > options_.max_joint_rate * std::max(dt, 1e-3))
+      ++health_.encoder_spikes;
+  }
+  q_prev_ = s.q;
+  t_prev_ = s.t;
+  if (!started_) t_first_ = s.t;
+  started_ = true;
+}
+
+}  // namespace proprio::legged
