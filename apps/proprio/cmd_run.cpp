@@ -275,9 +275,14 @@ class RunCommand {
     } catch (...) {
       run_json_error_ = std::current_exception();
     }
-    // The estimators' folders are staged inside OUT while they run: a failed run removes again
-    // the folders it created for OUT.
+    // A new OUT is built whole under a temporary name beside it and renamed into place at the end
+    // (a run killed at any moment leaves no OUT); into an existing OUT each estimator's folder is
+    // staged inside it and renamed, then run.json replaced (every file there stays complete). A
+    // failed run removes the folders it created for OUT; what a killed run left is removed by the
+    // next (StagedDirectory).
     out_guard_.emplace(out_);
+    if (!fs::exists(out_)) whole_.emplace(out_);
+    root_ = whole_ ? whole_->path() : out_;
   }
 
   // --------------------------------------------------------------------------------------------
@@ -292,7 +297,7 @@ class RunCommand {
     const YAML::Node section = config_.IsDefined() && config_.IsMap() ? config_[e.name] : YAML::Node();
     // The folder is staged first: its files are written while the estimator runs. It is
     // committed only when every estimator has succeeded; an error anywhere discards it.
-    r.staged = std::make_unique<proprio::StagedDirectory>(out_ / e.name);
+    r.staged = std::make_unique<proprio::StagedDirectory>(root_ / e.name);
     const fs::path final_dir = out_ / e.name;
 
     // Readers first (destroyed last: the writer's threads use the evaluation readers).
@@ -453,7 +458,8 @@ class RunCommand {
     out_guard_->keep = true;
     const auto t = Clock::now();
     for (auto& r : runs_) r.staged->commit();
-    proprio::writeFileAtomic(out_ / "run.json", run.dump(2) + "\n");
+    proprio::writeFileAtomic(root_ / "run.json", run.dump(2) + "\n");
+    if (whole_) whole_->commit();
     commit_s_ = secondsSince(t);
   }
 
@@ -523,6 +529,8 @@ class RunCommand {
   json run_json_;
   std::exception_ptr run_json_error_;
   std::optional<RemoveIfCreated> out_guard_;
+  std::optional<proprio::StagedDirectory> whole_;  ///< a new OUT, staged whole
+  fs::path root_;  ///< where OUT's content is written: OUT, or whole_'s staging folder
   std::vector<EstimatorRun> runs_;
   std::size_t imu_rows_ = 0;
   std::vector<std::string> dataset_warnings_;

@@ -1,6 +1,10 @@
 #include "proprio/core/atomic_output.hpp"
 
+#include <signal.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <charconv>
 
 #include <atomic>
 #include <fstream>
@@ -16,6 +20,22 @@ namespace {
 std::string uniqueSuffix() {
   static std::atomic<unsigned> counter{0};
   return ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+}
+
+/// The pid in a temporary name "<...>.tmp.<pid>.<n>", or 0 when the name is not one.
+long tempNamePid(const std::string& name) {
+  const std::size_t dot = name.rfind('.');
+  if (dot == std::string::npos || dot == 0) return 0;
+  const std::size_t tmp = name.rfind(".tmp.", dot - 1);
+  if (tmp == std::string::npos) return 0;
+  const char* b = name.data() + tmp + 5;
+  const char* e = name.data() + dot;
+  long pid = 0;
+  const auto r = std::from_chars(b, e, pid);
+  if (r.ec != std::errc() || r.ptr != e || pid <= 0) return 0;
+  for (const char c : name.substr(dot + 1))
+    if (c < '0' || c > '9') return 0;
+  return pid;
 }
 
 fs::path parentOrDot(const fs::path& p) {
@@ -48,11 +68,25 @@ void writeFileAtomic(const fs::path& path, std::string_view content) {
   }
 }
 
+std::size_t removeStaleTemporaries(const fs::path& dir) {
+  std::size_t removed = 0;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const long pid = tempNamePid(it->path().filename().string());
+    if (pid == 0 || pid == ::getpid()) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // its writer may still run
+    std::error_code ec2;
+    if (fs::remove_all(it->path(), ec2) > 0 && !ec2) ++removed;
+  }
+  return removed;
+}
+
 StagedDirectory::StagedDirectory(fs::path target) : target_(std::move(target)) {
   if (target_.filename().empty()) target_ = target_.parent_path();
   std::error_code ec;
   fs::create_directories(parentOrDot(target_), ec);
   if (ec) throw InputError(ErrorKind::kIo, target_.string(), 0, 0, "cannot create parent folder: " + ec.message());
+  removeStaleTemporaries(parentOrDot(target_));
   staging_ = parentOrDot(target_) / ("." + target_.filename().string() + uniqueSuffix());
   fs::create_directories(staging_, ec);
   // The error names the target: the staging folder is an implementation detail.

@@ -7,3 +7,9 @@ target_compile_definitions(test_cli PRIVATE PROPRIO_CLI="$<TARGET_FILE:proprio>"
 proprio_test(NAME test_faults SOURCES test_faults.cpp DEPS proprio::datasets proprio::eval nlohmann_json::nlohmann_json TIMEOUT 600)
 add_dependencies(test_faults proprio)
 target_compile_definitions(test_faults PRIVATE PROPRIO_CLI="$<TARGET_FILE:proprio>")
+
+# SIGKILL at random moments (no partial OUT, the next run cleans up) and byte-identical outputs
+# across runs and OpenMP thread counts.
+proprio_test(NAME test_kill SOURCES test_kill.cpp DEPS proprio::datasets TIMEOUT 600)
+add_dependencies(test_kill proprio)
+target_compile_definitions(test_kill PRIVATE PROPRIO_CLI="$<TARGET_FILE:proprio>")

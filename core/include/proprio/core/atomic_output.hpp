@@ -12,8 +12,15 @@ namespace proprio {
 /// Creates missing parent folders. Throws InputError(kIo) on failure.
 void writeFileAtomic(const std::filesystem::path& path, std::string_view content);
 
+/// Removes the temporary files and folders in `dir` ("<name>.tmp.<pid>.<n>", what
+/// writeFileAtomic and StagedDirectory write) whose process no longer runs: what a killed writer
+/// left. Returns how many were removed.
+std::size_t removeStaleTemporaries(const std::filesystem::path& dir);
+
 /// A folder built under a temporary name beside `target` and renamed to `target` by commit().
 /// An existing `target` is replaced only at commit. The destructor removes an uncommitted folder.
+/// The constructor first removes what killed writers left beside `target`
+/// (removeStaleTemporaries).
 class StagedDirectory {
  public:
   explicit StagedDirectory(std::filesystem::path target);
