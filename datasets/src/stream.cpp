@@ -63,6 +63,18 @@ struct JointChunk {
   std::size_t rows = 0;
 };
 
+/// Rows read so far and the first and last stamps [s].
+struct StreamSpan {
+  std::size_t rows = 0;
+  double first_t = 0.0, last_t = 0.0;
+  void add(const double* t, std::size_t n) {
+    if (n == 0) return;
+    if (rows == 0) first_t = t[0];
+    last_t = t[n - 1];
+    rows += n;
+  }
+};
+
 class ImuFile {
  public:
   ImuFile(const fs::path& path, std::size_t chunk_rows) : csv_(CsvFile::openStream(path)), cols_(detail::imuColumns(csv_)), n_(chunk_rows) {}
@@ -75,14 +87,8 @@ class ImuFile {
   /// The next rows into c (0 at the end); stats of what was read.
   std::size_t read(ImuChunk& c) {
     c.rows = csv_.readRows(cols_.t, c.sinks, n_);
-    if (c.rows > 0) {
-      if (rows_ == 0) {
-        first_t_ = c.t[0];
-        detail::checkTimeUnit(c.t.data(), c.rows, csv_, cols_.t);  // the first chunk's steps
-      }
-      last_t_ = c.t[c.rows - 1];
-      rows_ += c.rows;
-    }
+    if (c.rows > 0 && span_.rows == 0) detail::checkTimeUnit(c.t.data(), c.rows, csv_, cols_.t);  // the first chunk's steps
+    span_.add(c.t.data(), c.rows);
     bytes_read_.store(csv_.bytesRead(), std::memory_order_relaxed);
     return c.rows;
   }
@@ -92,16 +98,15 @@ class ImuFile {
     return total > 0 ? std::min(1.0, static_cast<double>(bytes_read_.load(std::memory_order_relaxed)) / static_cast<double>(total))
                      : 0.0;
   }
-  std::size_t rows() const { return rows_; }
-  double firstTime() const { return first_t_; }
-  double lastTime() const { return last_t_; }
+  std::size_t rows() const { return span_.rows; }
+  double firstTime() const { return span_.first_t; }
+  double lastTime() const { return span_.last_t; }
 
  private:
   CsvFile csv_;
   detail::ImuColumns cols_;
   std::size_t n_;
-  std::size_t rows_ = 0;
-  double first_t_ = 0.0, last_t_ = 0.0;
+  StreamSpan span_;
   std::atomic<std::size_t> bytes_read_{0};
 };
 
@@ -119,23 +124,16 @@ class JointFile {
   }
   std::size_t read(JointChunk& c) {
     c.rows = csv_.readRows(cols_.t, c.sinks, n_);
-    if (c.rows > 0) {
-      if (rows_ == 0) {
-        first_t_ = c.t[0];
-        detail::checkTimeUnit(c.t.data(), c.rows, csv_, cols_.t);  // the first chunk's steps
-      }
-      last_t_ = c.t[c.rows - 1];
-      rows_ += c.rows;
-    }
+    if (c.rows > 0 && span_.rows == 0) detail::checkTimeUnit(c.t.data(), c.rows, csv_, cols_.t);  // the first chunk's steps
+    span_.add(c.t.data(), c.rows);
     return c.rows;
   }
-  std::size_t rows() const { return rows_; }
-  double firstTime() const { return first_t_; }
-  double lastTime() const { return last_t_; }
+  std::size_t rows() const { return span_.rows; }
+  double firstTime() const { return span_.first_t; }
+  double lastTime() const { return span_.last_t; }
 
  private:
-  std::size_t rows_ = 0;
-  double first_t_ = 0.0, last_t_ = 0.0;
+  StreamSpan span_;
   CsvFile csv_;
   detail::JointColumns cols_;
   int nj_;

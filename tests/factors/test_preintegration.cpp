@@ -136,17 +136,9 @@ TEST(Preintegration, CovarianceMatchesMonteCarlo) {
   for (int i = 0; i < 9; ++i) EXPECT_NEAR(emp(i, i) / P(i, i), 1.0, 0.1) << "element " << i;
 }
 
-// Bias Jacobians against central differences of full re-integration, with a rotated mount and a
-// lever arm (the Jacobians are exact derivatives of the discrete recursion).
-TEST(Preintegration, BiasJacobiansMatchNumericalDifferences) {
-  const PreintegrationOptions o = mountedOptions(true);
-  const AnalyticTrajectory traj;
-  const Vec3 bg0(0.01, -0.02, 0.005), ba0(0.1, 0.05, -0.2);
-  ImuPreintegration pre(&o, bg0, ba0);
-  for (int k = 0; k < 300; ++k) {
-    const ImuReading m = traj.imu(o.mount, 0.1 + k * 1e-3, o.g_w);
-    pre.integrate(m.gyro + bg0, m.acc + ba0, Vec3::Zero(), 1e-3);
-  }
+/// The five bias Jacobians of `pre` against central differences of full re-integration about
+/// (bg0, ba0), each within `tol`.
+void expectBiasJacobiansMatchNumerical(const ImuPreintegration& pre, const Vec3& bg0, const Vec3& ba0, double tol) {
   ImuPreintegration probe = pre;
   const double h = 1e-6;
   Mat3 nRg, nvg, nva, npg, npa;
@@ -165,11 +157,25 @@ TEST(Preintegration, BiasJacobiansMatchNumericalDifferences) {
     nva.col(c) = (va - probe.deltaV()) / (2 * h);
     npa.col(c) = (pa - probe.deltaP()) / (2 * h);
   }
-  EXPECT_LT((nRg - pre.dR_dbg()).cwiseAbs().maxCoeff(), 1e-7);
-  EXPECT_LT((nvg - pre.dv_dbg()).cwiseAbs().maxCoeff(), 1e-7);
-  EXPECT_LT((nva - pre.dv_dba()).cwiseAbs().maxCoeff(), 1e-7);
-  EXPECT_LT((npg - pre.dp_dbg()).cwiseAbs().maxCoeff(), 1e-7);
-  EXPECT_LT((npa - pre.dp_dba()).cwiseAbs().maxCoeff(), 1e-7);
+  EXPECT_LT((nRg - pre.dR_dbg()).cwiseAbs().maxCoeff(), tol);
+  EXPECT_LT((nvg - pre.dv_dbg()).cwiseAbs().maxCoeff(), tol);
+  EXPECT_LT((nva - pre.dv_dba()).cwiseAbs().maxCoeff(), tol);
+  EXPECT_LT((npg - pre.dp_dbg()).cwiseAbs().maxCoeff(), tol);
+  EXPECT_LT((npa - pre.dp_dba()).cwiseAbs().maxCoeff(), tol);
+}
+
+// Bias Jacobians against central differences of full re-integration, with a rotated mount and a
+// lever arm (the Jacobians are exact derivatives of the discrete recursion).
+TEST(Preintegration, BiasJacobiansMatchNumericalDifferences) {
+  const PreintegrationOptions o = mountedOptions(true);
+  const AnalyticTrajectory traj;
+  const Vec3 bg0(0.01, -0.02, 0.005), ba0(0.1, 0.05, -0.2);
+  ImuPreintegration pre(&o, bg0, ba0);
+  for (int k = 0; k < 300; ++k) {
+    const ImuReading m = traj.imu(o.mount, 0.1 + k * 1e-3, o.g_w);
+    pre.integrate(m.gyro + bg0, m.acc + ba0, Vec3::Zero(), 1e-3);
+  }
+  expectBiasJacobiansMatchNumerical(pre, bg0, ba0, 1e-7);
   // The deltas are not trivially zero-Jacobian.
   EXPECT_GT(pre.dv_dbg().norm(), 1e-3);
 }
@@ -255,29 +261,7 @@ TEST(Preintegration, BiasJacobiansAcrossAHeldReadingMatchNumericalDifferences) {
     const ImuReading m = traj.imu(o.mount, 0.1 + k * 1e-3, o.g_w);
     pre.integrate(m.gyro + bg0, m.acc + ba0, Vec3::Zero(), 1e-3);
   }
-  ImuPreintegration probe = pre;
-  const double h = 1e-6;
-  Mat3 nRg, nvg, nva, npg, npa;
-  for (int c = 0; c < 3; ++c) {
-    const Vec3 e = Vec3::Unit(c) * h;
-    probe.reintegrate(bg0 + e, ba0);
-    const Mat3 Rp = probe.deltaR();
-    const Vec3 vp = probe.deltaV(), pp = probe.deltaP();
-    probe.reintegrate(bg0 - e, ba0);
-    nRg.col(c) = (logSO3(pre.deltaR().transpose() * Rp) - logSO3(pre.deltaR().transpose() * probe.deltaR())) / (2 * h);
-    nvg.col(c) = (vp - probe.deltaV()) / (2 * h);
-    npg.col(c) = (pp - probe.deltaP()) / (2 * h);
-    probe.reintegrate(bg0, ba0 + e);
-    const Vec3 va = probe.deltaV(), pa = probe.deltaP();
-    probe.reintegrate(bg0, ba0 - e);
-    nva.col(c) = (va - probe.deltaV()) / (2 * h);
-    npa.col(c) = (pa - probe.deltaP()) / (2 * h);
-  }
-  EXPECT_LT((nRg - pre.dR_dbg()).cwiseAbs().maxCoeff(), 1e-6);
-  EXPECT_LT((nvg - pre.dv_dbg()).cwiseAbs().maxCoeff(), 1e-6);
-  EXPECT_LT((nva - pre.dv_dba()).cwiseAbs().maxCoeff(), 1e-6);
-  EXPECT_LT((npg - pre.dp_dbg()).cwiseAbs().maxCoeff(), 1e-6);
-  EXPECT_LT((npa - pre.dp_dba()).cwiseAbs().maxCoeff(), 1e-6);
+  expectBiasJacobiansMatchNumerical(pre, bg0, ba0, 1e-6);
   EXPECT_GT(pre.dp_dbg().norm(), 1e-2);  // the hold carries the first half's dependence over 0.7 s
 }
 
