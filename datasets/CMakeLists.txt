@@ -13,6 +13,7 @@ proprio_library(NAME datasets
     src/playback.cpp
     src/stream.cpp
     src/faults.cpp
+    src/iit.cpp
   DEPS proprio::legged)
 
 # The simulator (proprio::sim), the evaluation tools (proprio::eval) and the ROS bag reader
