@@ -1,9 +1,12 @@
 // proprio import bag BAG --map MAP.yaml --out DIR [--robot NAME|robot.yaml]
+// proprio import iit DIR --out OUT [--robot hyq] [--imu kvh1775|gx5] [--terrain ...] [--vicon-rate HZ] [--vicon-offset S]
 //
-// Converts a ROS1 bag into a dataset folder by a map (datasets/bag/README.md, "Import a bag"):
-// proprio::bag::parseImportMap, importBag, writeImport. Prints per stream the topic, messages,
-// rows, duplicates dropped, messages sorted, rate, span and gaps (also in DIR/import.json). Any
-// problem is an InputError (exit code 2) and nothing is written to DIR.
+// import bag converts a ROS1 bag into a dataset folder by a map (datasets/bag/README.md, "Import
+// a bag"): proprio::bag::parseImportMap, importBag, writeImport. Prints per stream the topic,
+// messages, rows, duplicates dropped, messages sorted, rate, span and gaps (also in
+// DIR/import.json). import iit reads a folder of the IIT DLS layout (sensors.csv, vicon.csv;
+// datasets/IIT.md): proprio::data::readIit, writeDataset. Any problem is an InputError (exit code
+// 2) and nothing is written to the output folder.
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +19,8 @@
 #include "proprio/bag/import_map.hpp"
 #include "proprio/core/error.hpp"
 #include "proprio/core/robot_loader.hpp"
+#include "proprio/datasets/iit.hpp"
+#include "proprio/datasets/io.hpp"
 
 namespace {
 
@@ -66,7 +71,30 @@ void runImportBag(const ImportBagArgs& a) {
   printReport(result.report, a.out);
 }
 
-PROPRIO_COMMAND({"import", "Convert a recording into a dataset folder (import bag: a ROS1 bag, by a map)", 16, [](CLI::App& sub) {
+struct ImportIitArgs {
+  std::string dir;
+  std::string out;
+  proprio::data::IitImportOptions options;
+};
+
+void runImportIit(const ImportIitArgs& a) {
+  const proprio::data::Dataset ds = proprio::data::readIit(a.dir, a.options);
+  if (fs::exists(a.out) && !fs::is_directory(a.out))
+    throw proprio::InputError(proprio::ErrorKind::kIo, a.out, 0, 0, "exists and is not a folder: the output of proprio import iit is a dataset folder");
+  proprio::data::writeDataset(ds, a.out);
+  const auto& t = ds.imu.t;
+  std::printf("imported %s (IIT DLS layout, robot %s, IMU %s): %zu sensor rows, t = %.6f .. %.6f s", a.dir.c_str(),
+              a.options.robot.c_str(), a.options.imu.c_str(), t.size(), t.front(), t.back());
+  if (ds.groundtruth)
+    std::printf(", %zu vicon rows at %g Hz\n", ds.groundtruth->size(), a.options.vicon_rate_hz);
+  else
+    std::printf(", no vicon.csv\n");
+  for (const auto& [key, value] : ds.meta.source)
+    if (key != "generator") std::printf("  %s: %s\n", key.c_str(), value.c_str());
+  std::printf("  wrote %s\n", a.out.c_str());
+}
+
+PROPRIO_COMMAND({"import", "Convert a recording into a dataset folder (import bag: a ROS1 bag, by a map; import iit: the IIT DLS CSV layout)", 16, [](CLI::App& sub) {
                    sub.require_subcommand(1);
                    CLI::App* bag = sub.add_subcommand("bag", "A ROS1 bag into a dataset folder, by a map (datasets/bag/README.md)");
                    auto a = std::make_shared<ImportBagArgs>();
@@ -75,6 +103,17 @@ PROPRIO_COMMAND({"import", "Convert a recording into a dataset folder (import ba
                    bag->add_option("--out", a->out, "Dataset folder to write")->required();
                    bag->add_option("--robot", a->robot, "Overrides the map's robot: a shipped robot's name or a robot.yaml");
                    bag->callback([a] { runImportBag(*a); });
+
+                   CLI::App* iit = sub.add_subcommand("iit", "A folder of the IIT DLS layout (sensors.csv, vicon.csv) into a dataset folder (datasets/IIT.md)");
+                   auto b = std::make_shared<ImportIitArgs>();
+                   iit->add_option("DIR", b->dir, "A DLS sequence folder: sensors.csv (with its header) and optionally vicon.csv")->required();
+                   iit->add_option("--out", b->out, "Dataset folder to write")->required();
+                   iit->add_option("--robot", b->options.robot, "A shipped robot with HyQ's joints")->capture_default_str();
+                   iit->add_option("--imu", b->options.imu, "The log's IMU to import: kvh1775 (columns B2_*) or gx5 (columns B_*)")->capture_default_str();
+                   iit->add_option("--terrain", b->options.terrain, "meta.yaml terrain label: rigid, soft or mixed (the files do not say)")->capture_default_str();
+                   iit->add_option("--vicon-rate", b->options.vicon_rate_hz, "vicon.csv rate [Hz] (it has no time column)")->capture_default_str();
+                   iit->add_option("--vicon-offset", b->options.vicon_offset_s, "vicon.csv row 0 at the first sensors.csv time + this [s]")->capture_default_str();
+                   iit->callback([b] { runImportIit(*b); });
                  }});
 
 }  // namespace
