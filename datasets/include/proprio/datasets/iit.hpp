@@ -1,5 +1,5 @@
 // The IIT DLS layout of HyQ logs ("DLS Quadruped Proprioceptive Sensor Dataset", Fink & Semini,
-// CLAWAR 2020; its columns as /work/shared/reference/hyq.md reconstructs them): one folder per
+// CLAWAR 2020; its columns as the project reference shared/reference/hyq.md reconstructs them): one folder per
 // sequence with `sensors.csv` (1 kHz: time, joint positions `<LEG>_<JNT>_q`, filtered velocities
 // `_qd_f`, measured force/torque `_forceMeasured`, two IMUs, encoders) and an optional `vicon.csv`
 // (250 Hz, no header, no time column: Euler angles in degrees, sequence yxz, then the position in
@@ -70,7 +70,7 @@ std::vector<std::string> writeIit(const Dataset& dataset, const std::filesystem:
 
 /// The Vicon attitude and position of one vicon.csv row (Euler angles yxz [deg], position [mm],
 /// Vicon frame y up) as the base pose in proprio's z-up world: R_w_b = Rx(90°) Ry(a) Rx(b) Rz(c)
-/// Rx(-90°), p_w = Rx(90°) p_V / 1000. iitViconRow is its inverse (a, b, c in (-180, 180]).
+/// Rx(-90°), p_w = Rx(90°) p_V / 1000. iitViconRow is its inverse (a, c in (-180, 180], b in [-90, 90]).
 void iitViconPose(const double row[6], Vec3& p_w_b, Quat& q_w_b);
 void iitViconRow(const Vec3& p_w_b, const Quat& q_w_b, double row[6]);
 
