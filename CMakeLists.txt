@@ -5,10 +5,15 @@ project(proprio VERSION 0.1.0 LANGUAGES CXX)
 # Options
 # ---------------------------------------------------------------------------
 option(PROPRIO_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
-# PROPRIO_SANITIZE: OFF, address (AddressSanitizer + UndefinedBehaviorSanitizer; ON means this
-# too) or thread (ThreadSanitizer: `./proprio.sh tsan` builds build-tsan/ with it).
-set(PROPRIO_SANITIZE OFF CACHE STRING "Sanitizers: OFF, address (ASan + UBSan) or thread (TSan)")
-set_property(CACHE PROPRIO_SANITIZE PROPERTY STRINGS OFF address thread)
+# PROPRIO_SANITIZE: OFF, address or address,undefined (both AddressSanitizer +
+# UndefinedBehaviorSanitizer, a UB report fatal; ON means this too: `./proprio.sh asan` builds
+# build-asan/ with it) or thread (ThreadSanitizer: `./proprio.sh tsan` builds build-tsan/ with it).
+set(PROPRIO_SANITIZE OFF CACHE STRING "Sanitizers: OFF, address,undefined (ASan + UBSan; also: address) or thread (TSan)")
+set_property(CACHE PROPRIO_SANITIZE PROPERTY STRINGS OFF address,undefined address thread)
+# PROPRIO_FUZZ: the libFuzzer harnesses of tests/fuzz (clang only; `./proprio.sh fuzz` builds
+# build-fuzz/ with it). Implies PROPRIO_SANITIZE=address,undefined, and every proprio target is
+# built with libFuzzer's coverage instrumentation.
+option(PROPRIO_FUZZ "Build the libFuzzer harnesses (tests/fuzz; needs clang)" OFF)
 option(PROPRIO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PROPRIO_BUILD_BENCH "Build the Google Benchmark programs" ON)
 
@@ -41,8 +46,11 @@ endif()
 # Common compile settings, applied per target through proprio_target_defaults()
 # ---------------------------------------------------------------------------
 add_library(proprio_build_flags INTERFACE)
-target_compile_options(proprio_build_flags INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local
+target_compile_options(proprio_build_flags INTERFACE -Wall -Wextra -Wpedantic
   -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(proprio_build_flags INTERFACE -Wshadow=local)  # GCC's; clang (the fuzz build) has no =local
+endif()
 # GCC 12 reports -Wrestrict inside libstdc++'s std::string operator+ at -O2 (GCC bug 105329),
 # a false positive in code we do not own.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
@@ -52,17 +60,31 @@ if(PROPRIO_WERROR)
   target_compile_options(proprio_build_flags INTERFACE -Werror)
 endif()
 string(TOLOWER "${PROPRIO_SANITIZE}" proprio_sanitize)
-if(proprio_sanitize MATCHES "^(address|on|true|1|yes)$")
+if(PROPRIO_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PROPRIO_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  if(proprio_sanitize MATCHES "^(off|false|0|no|)$")
+    set(proprio_sanitize address)
+  endif()
+endif()
+if(proprio_sanitize MATCHES "^(address|address,undefined|undefined,address|on|true|1|yes)$")
   target_compile_options(proprio_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
     -fno-sanitize-recover=undefined)
   target_link_options(proprio_build_flags INTERFACE -fsanitize=address,undefined)
+  if(PROPRIO_FUZZ)
+    # Coverage for libFuzzer in every target; the harnesses link -fsanitize=fuzzer (tests/fuzz).
+    target_compile_options(proprio_build_flags INTERFACE -fsanitize=fuzzer-no-link)
+  endif()
+elseif(PROPRIO_FUZZ)
+  message(FATAL_ERROR "PROPRIO_FUZZ: PROPRIO_SANITIZE=${PROPRIO_SANITIZE}, expected OFF or address,undefined")
 elseif(proprio_sanitize STREQUAL "thread")
   # Every proprio target is instrumented (the libraries through proprio_build_flags, which each
   # links privately, the programs and tests directly); -O1 keeps the reports' stacks readable.
   target_compile_options(proprio_build_flags INTERFACE -fsanitize=thread -fno-omit-frame-pointer -O1)
   target_link_options(proprio_build_flags INTERFACE -fsanitize=thread)
 elseif(NOT proprio_sanitize MATCHES "^(off|false|0|no|)$")
-  message(FATAL_ERROR "PROPRIO_SANITIZE=${PROPRIO_SANITIZE}: expected OFF, address or thread")
+  message(FATAL_ERROR "PROPRIO_SANITIZE=${PROPRIO_SANITIZE}: expected OFF, address,undefined (or address) or thread")
 endif()
 # Debug builds fill every Eigen matrix with NaN so that a read before write shows up.
 target_compile_definitions(proprio_build_flags INTERFACE $<$<CONFIG:Debug>:EIGEN_INITIALIZE_MATRICES_BY_NAN>)
@@ -116,7 +138,7 @@ foreach(dir filter factors smoother)
 endforeach()
 add_subdirectory(apps)
 
-if(PROPRIO_BUILD_TESTS)
+if(PROPRIO_BUILD_TESTS OR PROPRIO_FUZZ)
   include(GoogleTest)
   enable_testing()
   add_subdirectory(tests)
