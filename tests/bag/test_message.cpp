@@ -168,6 +168,32 @@ TEST(MessageDecode, HugeArrayLengthIsBoundedByTheBytesLeft) {
   EXPECT_EQ(v.text("names[0]"), "x");
 }
 
+TEST(MessageDecode, ValuesWithoutBytesAreBounded) {
+  // Empty messages and T[0] arrays take no bytes, so no byte bound limits them: a definition
+  // asking for 2^24 (or 2^48, nested) of them is refused instead of allocated (a bag with such a definition made fuzz_bag time out).
+  const auto refuses = [](const std::string& definition) {
+    const MessageSchema s = MessageSchema::parse("p/Big", definition);
+    try {
+      (void)decodeMessage(s, std::vector<uint8_t>{});
+      ADD_FAILURE() << definition;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::kBadRecord);
+      EXPECT_NE(e.message().find("values that take no bytes"), std::string::npos) << e.what();
+    }
+  };
+  refuses("Empty[16777216] a" + kSep + "MSG: p/Empty\n");
+  refuses("E2[16777216] a" + kSep + "MSG: p/E2\nEmpty[16777216] b" + kSep + "MSG: p/Empty\n");
+  std::string zero_arrays;
+  for (int k = 0; k < 300; ++k) zero_arrays += "uint8[0] z" + std::to_string(k) + "\n";
+  refuses("Z[16777216] a" + kSep + "MSG: p/Z\n" + zero_arrays);
+  // A few of them decode.
+  const MessageSchema few = MessageSchema::parse("p/Few", "Empty[3] a\nuint8[0] b\nEmpty c\nuint8 x" + kSep + "MSG: p/Empty\n");
+  const Value v = decodeMessage(few, std::vector<uint8_t>{7});
+  EXPECT_EQ(v.get("a").size(), 3u);
+  EXPECT_EQ(v.get("b").size(), 0u);
+  EXPECT_EQ(v.number("x"), 7);
+}
+
 TEST(MessageDecode, RandomBytesNeverCrash) {
   const MessageSchema s = MessageSchema::parse("test_pkg/Leg", kLeg);
   std::mt19937 rng(3);
@@ -217,6 +243,27 @@ TEST(MessageSchema, ErrorsGiveLineAndColumn) {
   EXPECT_EQ(e.line(), 3);
   e = parseError("p/A", "int8 x y\n");
   EXPECT_NE(e.message().find("unexpected text after the field name"), std::string::npos) << e.what();
+}
+
+// A chain of `depth` types, each holding the next: p/T0 { T1 f } ... p/T<depth> { uint8 x }.
+std::string nestedDefinition(int depth) {
+  std::string d = "T1 f";
+  for (int k = 1; k < depth; ++k) d += kSep + "MSG: p/T" + std::to_string(k) + "\nT" + std::to_string(k + 1) + " f";
+  return d + kSep + "MSG: p/T" + std::to_string(depth) + "\nuint8 x\n";
+}
+
+TEST(MessageSchema, NestingDepthIsBounded) {
+  // The parser and the decoder recurse once per level: a definition nested 100000 deep overflowed
+  // the stack; more than 100 levels is a bad definition.
+  const MessageSchema ok = MessageSchema::parse("p/T0", nestedDefinition(100));
+  std::string path = "f";
+  for (int k = 1; k < 100; ++k) path += ".f";
+  EXPECT_EQ(decodeMessage(ok, std::vector<uint8_t>{5}).number(path + ".x"), 5);
+  for (int depth : {101, 100000}) {
+    const InputError e = parseError("p/T0", nestedDefinition(depth));
+    EXPECT_EQ(e.kind(), ErrorKind::kBadDefinition);
+    EXPECT_NE(e.message().find("nested more than 100 levels"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

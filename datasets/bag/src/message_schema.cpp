@@ -111,7 +111,7 @@ class Parser {
     split();
     std::vector<MessageSpec> out;
     index_of_.clear();
-    resolve(sections_[0], out, 0, 0);
+    resolve(sections_[0], out, 0, 0, 0);
     return out;
   }
 
@@ -251,13 +251,16 @@ class Parser {
     return found;
   }
 
-  // Resolves `s` into `out` (depth-first), returns its index; detects recursive types.
-  int resolve(const Section& s, std::vector<MessageSpec>& out, int line, int column) {
+  // Resolves `s` into `out` (depth-first), returns its index; detects recursive types and
+  // nesting deeper than kMaxDepth (which the decoder's recursion would follow).
+  int resolve(const Section& s, std::vector<MessageSpec>& out, int line, int column, int depth) {
     if (auto it = index_of_.find(s.name); it != index_of_.end()) {
       if (out[static_cast<size_t>(it->second)].min_size == kVisiting)
         fail(line, column, "type " + s.name + " contains itself");
       return it->second;
     }
+    if (depth > kMaxDepth)
+      fail(line, column, "types nested more than " + std::to_string(kMaxDepth) + " levels deep (at " + s.name + ")");
     const int index = static_cast<int>(out.size());
     index_of_[s.name] = index;
     out.push_back({});
@@ -278,7 +281,7 @@ class Parser {
           fail(f.line, f.column, "unknown type '" + f.type + "' of field '" + f.spec.name + "' in " + s.name +
                                      " (no builtin and no `MSG: ` section of that name)");
         f.spec.type = Primitive::kMessage;
-        f.spec.message = resolve(*dep, out, f.line, f.column);
+        f.spec.message = resolve(*dep, out, f.line, f.column, depth + 1);
         element_min = out[static_cast<size_t>(f.spec.message)].min_size;
       }
       // Saturated at kMaxMinSize (no message is that large), so that nesting cannot overflow.
@@ -294,6 +297,8 @@ class Parser {
   }
 
   static constexpr uint64_t kVisiting = ~uint64_t{0};
+  // Deepest nesting of message types accepted (real ROS types nest a few levels).
+  static constexpr int kMaxDepth = 100;
   static constexpr uint64_t kMaxMinSize = uint64_t{1} << 36;
 
   std::string_view root_type_;

@@ -86,7 +86,19 @@ class Decoder {
     return p;
   }
 
+  // Values that take no bytes (a message of a type whose min_size is 0, i.e. of empty messages
+  // and T[0] arrays only; a T[0] array; an array of such messages) are not bounded by the bytes
+  // left, so a definition could ask for any number of them (`Empty[16777216]`, nested): at most
+  // kMaxEmptyValues per message.
+  void countEmpty(uint64_t n) {
+    if (n > kMaxEmptyValues - empty_values_)
+      fail(pos_, "more than " + std::to_string(kMaxEmptyValues) + " values that take no bytes (empty messages, T[0] arrays) in a " +
+                     schema_.root().name + " message (the message definition does not match the data)");
+    empty_values_ += n;
+  }
+
   Value message(const MessageSpec& spec) {
+    if (spec.min_size == 0) countEmpty(1);
     std::vector<Value> fields;
     fields.reserve(spec.fields.size());
     for (const FieldSpec& f : spec.fields) fields.push_back(field(spec, f));
@@ -123,6 +135,8 @@ class Decoder {
       fail(pos_, "fixed array '" + f.name + "[" + std::to_string(count) + "]' of " + in.name + " needs at least " +
                      std::to_string(count) + " x " + std::to_string(element_min) + " bytes, " + std::to_string(left()) + " left (truncated message)");
     }
+    if (f.array == ArrayKind::kFixed && (count == 0 || element_min == 0)) countEmpty(1);  // the array itself
+    if (element_min == 0 && count > kMaxEmptyValues - empty_values_) countEmpty(count);  // its elements, before reserving them
     if (isPackable(f.type)) {
       const uint8_t* p = take(count * primitiveSize(f.type), in, f);
       return Value::packedArray(f.type, std::vector<uint8_t>(p, p + count * primitiveSize(f.type)));
@@ -133,10 +147,13 @@ class Decoder {
     return Value::array(f.type, std::move(items));
   }
 
+  static constexpr uint64_t kMaxEmptyValues = uint64_t{1} << 20;
+
   const MessageSchema& schema_;
   std::span<const uint8_t> bytes_;
   const std::string& source_;
   size_t pos_ = 0;
+  uint64_t empty_values_ = 0;  ///< values that take no bytes so far (countEmpty)
 };
 
 }  // namespace
