@@ -392,7 +392,9 @@ std::size_t CsvFile::newlinesBefore(const char* q) const {
 void CsvFile::parseRows(int time_column, int threads) {
   requireWhole("parseRows");
   const std::size_t ncols = columns_.size();
-  const std::size_t n = countLines();
+  // At least one row: the sinks below point into values_ even when there is no data row (the
+  // parse then throws kEmptyFile), and nullptr + c would be undefined behaviour.
+  const std::size_t n = std::max<std::size_t>(countLines(), 1);
   values_.assign(n * ncols, 0.0);
   std::vector<ColumnSink> sinks(ncols);
   for (std::size_t c = 0; c < ncols; ++c) sinks[c] = {values_.data() + c, ncols};

@@ -184,6 +184,11 @@ void checkFootSegments(const DatasetMeta& meta, const RobotModel& robot, const f
   }
 }
 
+// Rows of storage for a whole-file parse: the file's line count, at least one. A file without
+// data rows throws kEmptyFile in the parse, but the sinks handed to it are computed first, and a
+// null pointer plus an offset (an empty vector's data() + column) is undefined behaviour.
+static std::size_t rowsToAllocate(const CsvFile& csv, int threads) { return std::max<std::size_t>(csv.countLines(threads), 1); }
+
 ImuColumns imuColumns(const CsvFile& csv) {
   HeaderSchema schema(csv);
   ImuColumns c;
@@ -231,7 +236,7 @@ ImuStream readImu(const fs::path& path, int threads) {
   CsvFile csv = CsvFile::open(path);
   const ImuColumns c = imuColumns(csv);
   ImuStream imu;
-  const std::size_t n = csv.countLines(threads);
+  const std::size_t n = rowsToAllocate(csv, threads);
   imu.t.resize(n);
   imu.gyro.resize(n);
   imu.acc.resize(n);
@@ -301,7 +306,7 @@ JointStream readJoints(const fs::path& path, const RobotModel& robot, int thread
   const JointColumns jc = jointColumns(csv, robot);
   const int nj = robot.numJoints();
   JointStream js;
-  const std::size_t n = csv.countLines(threads);
+  const std::size_t n = rowsToAllocate(csv, threads);
   js.t.resize(n);
   js.q.resize(nj, static_cast<Eigen::Index>(n));
   js.qd.resize(nj, static_cast<Eigen::Index>(n));
@@ -341,7 +346,7 @@ GroundTruthStream readGroundTruth(const fs::path& path, int threads) {
   CsvFile csv = CsvFile::open(path);
   const GroundTruthColumns c = groundTruthColumns(csv);
   GroundTruthStream gt;
-  const std::size_t n = csv.countLines(threads);
+  const std::size_t n = rowsToAllocate(csv, threads);
   gt.t.resize(n);
   gt.p_w_b.resize(n);
   gt.q_w_b.resize(n);
@@ -408,7 +413,7 @@ ContactStream readContacts(const fs::path& path, const RobotModel& robot, int th
   const ContactColumns cc = contactColumns(csv, robot);
   const int nl = robot.numLegs();
   ContactStream cs;
-  const std::size_t n = csv.countLines(threads);
+  const std::size_t n = rowsToAllocate(csv, threads);
   const auto nn = static_cast<Eigen::Index>(n);
   for (const auto& leg : robot.legs()) cs.feet.push_back(leg.name);
   cs.t.resize(n);
