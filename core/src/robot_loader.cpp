@@ -4,9 +4,11 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
+#include <climits>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 
 #include "proprio/core/error.hpp"
 #include "proprio/core/yaml_util.hpp"
@@ -83,12 +85,60 @@ RobotDescription fromUrdfModel(const urdf::ModelInterface& urdf, const std::stri
   return d;
 }
 
+// Offset of the first byte of `text` that is not part of well-formed UTF-8 (RFC 3629: no
+// overlong forms, no surrogates, nothing above U+10FFFF) or is a NUL, or npos. XML is UTF-8
+// without NULs; and TinyXML, which urdfdom parses with, steps over a truncated multi-byte
+// sequence at the end of the text, past the string's terminator (a heap overflow read).
+size_t firstBadUtf8(std::string_view text) {
+  const auto* p = reinterpret_cast<const unsigned char*>(text.data());
+  const size_t n = text.size();
+  for (size_t i = 0; i < n;) {
+    const unsigned c = p[i];
+    if (c == 0) return i;
+    if (c < 0x80) {
+      ++i;
+      continue;
+    }
+    size_t len = 0;
+    unsigned lo = 0x80, hi = 0xBF;  // range of the second byte
+    if (c >= 0xC2 && c <= 0xDF) len = 2;
+    else if (c >= 0xE0 && c <= 0xEF) len = 3, lo = c == 0xE0 ? 0xA0 : 0x80, hi = c == 0xED ? 0x9F : 0xBF;
+    else if (c >= 0xF0 && c <= 0xF4) len = 4, lo = c == 0xF0 ? 0x90 : 0x80, hi = c == 0xF4 ? 0x8F : 0xBF;
+    else return i;
+    if (n - i < len || p[i + 1] < lo || p[i + 1] > hi) return i;
+    for (size_t k = 2; k < len; ++k)
+      if (p[i + k] < 0x80 || p[i + k] > 0xBF) return i;
+    i += len;
+  }
+  return std::string_view::npos;
+}
+
 }  // namespace
 
 RobotDescription parseUrdfString(const std::string& xml, const std::string& source) {
+  if (const size_t bad = firstBadUtf8(xml); bad != std::string_view::npos) {
+    const size_t line_start = bad == 0 ? 0 : xml.rfind('\n', bad - 1) + 1;  // npos + 1 == 0
+    const auto line = 1 + std::count(xml.begin(), xml.begin() + static_cast<std::ptrdiff_t>(bad), '\n');
+    throw InputError(ErrorKind::kBadRobot, source, static_cast<int>(std::min<std::ptrdiff_t>(line, INT_MAX)),
+                     static_cast<int>(std::min<size_t>(bad - line_start + 1, INT_MAX)),
+                     "not UTF-8 text (byte " + std::to_string(bad) + "): a URDF is XML in UTF-8, without NUL bytes");
+  }
   urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(xml);
   if (!model)
     throw InputError(ErrorKind::kBadRobot, source, 0, 0, "not a valid URDF (urdfdom could not parse it)");
+  // urdfdom's links own their child links and joints (shared_ptr), and a URDF whose joints loop
+  // (a joint from a link to itself parses) makes a cycle that would outlive the model: cut the
+  // tree's links when done (RobotModel::build then refuses the loop).
+  struct CutTree {
+    urdf::ModelInterface& m;
+    ~CutTree() {
+      for (auto& [name, link] : m.links_) {
+        link->child_links.clear();
+        link->child_joints.clear();
+        link->parent_joint.reset();
+      }
+    }
+  } cut{*model};
   return fromUrdfModel(*model, source);
 }
 

@@ -2,7 +2,9 @@
 // shared/reference/hyq.md, and robot.yaml errors with line and column.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "proprio/core/error.hpp"
 #include "robots_in_code.hpp"
@@ -45,6 +47,49 @@ const char* kSmallUrdf = R"(<?xml version="1.0"?>
     <origin xyz="0 0 0.1" rpy="0 0 -1.0"/>
   </joint>
 </robot>)";
+
+TEST(UrdfLoader, TextThatIsNotUtf8IsRefused) {
+  // A multi-byte UTF-8 sequence cut by the end of the text made TinyXML (inside urdfdom) read
+  // past the string (heap-buffer-overflow under ASan; found by fuzz_urdf): invalid UTF-8 and NUL
+  // bytes are refused first, at their line and column.
+  for (const std::string& tail : std::vector<std::string>{"\xd7", "\xf0\x9f\x98", "\xc0\xaf", "\xed\xa0\x80", std::string(1, '\0')}) {
+    const std::string xml = std::string(kSmallUrdf) + "\n  " + tail;
+    try {
+      (void)parseUrdfString(xml, "bad.urdf");
+      ADD_FAILURE() << "accepted a URDF ending in bytes that are not UTF-8";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::kBadRobot);
+      EXPECT_EQ(e.line(), 1 + static_cast<int>(std::count(kSmallUrdf, kSmallUrdf + std::strlen(kSmallUrdf), '\n')) + 1);
+      EXPECT_EQ(e.column(), 3);
+      EXPECT_NE(e.message().find("not UTF-8"), std::string::npos) << e.what();
+    }
+  }
+  // UTF-8 names are fine.
+  std::string xml = kSmallUrdf;
+  xml.replace(xml.find("marker\"/>"), 6, "m\xc3\xa4rker");
+  xml.replace(xml.find("link=\"marker\""), 13, "link=\"m\xc3\xa4rker\"");
+  EXPECT_EQ(parseUrdfString(xml, "utf8.urdf").links.size(), 5u);
+}
+
+TEST(UrdfLoader, JointsThatLoopAreRefusedWithoutLeaking) {
+  // A joint from a link to itself parses in urdfdom and tied the links in a shared_ptr cycle that
+  // outlived the model (a leak: the ASan stage's LeakSanitizer fails this test without the fix;
+  // found by fuzz_urdf). The model refuses the second parent.
+  std::string xml = kSmallUrdf;
+  xml.replace(xml.find("</robot>"), 8, R"(<joint name="loop" type="fixed"><parent link="marker"/><child link="marker"/></joint></robot>)");
+  const RobotDescription d = parseUrdfString(xml, "loop.urdf");
+  ASSERT_EQ(d.joints.size(), 5u);
+  RobotConfig config;
+  config.base_link = "body";
+  config.legs.push_back({"leg", "toe", 0.02, {}});
+  try {
+    (void)RobotModel::build(d, config, "loop.urdf");
+    FAIL() << "a link with two parent joints was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::kBadRobot);
+    EXPECT_NE(e.message().find("more than one parent joint"), std::string::npos) << e.what();
+  }
+}
 
 TEST(UrdfLoader, ParsesAUrdfString) {
   const RobotDescription d = parseUrdfString(kSmallUrdf, "tiny.urdf");
