@@ -257,9 +257,12 @@ double dot(const Vec3& a, const Vec3& b) { return a.dot(b); }
 // J with its columns normalised by 3 sqrt(3) / ratio; F is meaningless where it is not.
 template <class V, class Ok>
 V grfClosedForm(const V& c0, const V& c1, const V& c2, const V& rhs, Ok& ok) {
+  // double, or Lane2: not `auto`, which for Lane2 (an Eigen array) keeps the product below as an
+  // expression of temporaries that are gone when it is read (ASan: stack-use-after-scope).
+  using S = decltype(dot(c0, c0));
   const V c12 = cross(c1, c2);
-  const auto det = dot(c0, c12);
-  const auto norms2 = dot(c0, c0) * dot(c1, c1) * dot(c2, c2);
+  const S det = dot(c0, c12);
+  const S norms2 = dot(c0, c0) * dot(c1, c1) * dot(c2, c2);
   ok = det * det >= kGrfMinHadamardRatio * kGrfMinHadamardRatio * norms2 && norms2 > 0.0;
   return (rhs[0] * c12 + rhs[1] * cross(c2, c0) + rhs[2] * cross(c0, c1)) / det;
 }
