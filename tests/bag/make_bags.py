@@ -18,6 +18,9 @@
       A proprio dataset's imu.csv and joints.csv as /imu (sensor_msgs/Imu) and /joint_states
       (sensor_msgs/JointState, the CSV's joint names and order), stamped T0 + t, received 0.5 ms
       later.
+  make_bags.py seeds OUT_DIR
+      OUT_DIR/seed_{none,bz2,lz4}.bag: a few of the suite's messages of every type (each < 20 KB),
+      two or three chunks each: the bag fuzzer's seed corpus (tests/fuzz/corpus/bag).
   make_bags.py bench OUT.bag SECONDS COMPRESSION
       IMU and 12-joint JointState at 1 kHz for SECONDS (about 0.9 MB per second of log).
 """
@@ -484,6 +487,25 @@ def write_from_dataset(dataset_dir, out_path):
     os.replace(out_path + ".tmp", out_path)
 
 
+def write_seeds(out_dir):
+    msgs = suite_messages()
+    first = {}
+    for m in msgs:
+        first.setdefault(m[0], []).append(m)
+    # Each < 20 KB: the definitions are written once per chunk. Two chunks each, the second
+    # overlapping the first in time (its message written last, stamped earlier).
+    sets = {"none": [first["/imu"][0], first["/joint_states"][0], first["/imu"][1], first["/pose"][0]],
+            "bz2": [first["/odom"][0], first["/imu"][0], first["/odom"][1]],
+            "lz4": [first["/low_state"][0], first["/low_state"][1], first["/imu"][2]]}
+    os.makedirs(out_dir, exist_ok=True)
+    for compression, keep in sets.items():
+        path = "%s/seed_%s.bag" % (out_dir, compression)
+        with rosbag.Bag(path + ".tmp", "w", compression=compression, chunk_threshold=2048) as bag:
+            for topic, t_ns, m in keep:
+                bag.write(topic, m, t=stamp(t_ns))
+        os.replace(path + ".tmp", path)
+
+
 def write_bench(path, seconds, compression):
     with rosbag.Bag(path, "w", compression=compression) as bag:
         n = int(seconds * 1000)
@@ -498,6 +520,8 @@ if __name__ == "__main__":
         write_suite(sys.argv[2])
     elif len(sys.argv) == 4 and sys.argv[1] == "dataset":
         write_from_dataset(sys.argv[2], sys.argv[3])
+    elif len(sys.argv) == 3 and sys.argv[1] == "seeds":
+        write_seeds(sys.argv[2])
     elif len(sys.argv) == 5 and sys.argv[1] == "bench":
         write_bench(sys.argv[2], float(sys.argv[3]), sys.argv[4])
     else:

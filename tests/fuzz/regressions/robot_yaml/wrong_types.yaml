@@ -1,0 +1,3 @@
+urdf: [a, b]
+base_link: {x: 1}
+legs: {}
