@@ -49,30 +49,64 @@ RobotModel RobotModel::build(const RobotDescription& description, const RobotCon
   }
   if (config.base_link.empty()) throw fail("robot config names no base_link");
   if (!links.count(config.base_link)) throw fail("base link '" + config.base_link + "' is not in the URDF");
-  if (parent_joint_of.count(config.base_link))
-    throw fail("base link '" + config.base_link + "' has a parent joint; it must be the tree's root");
   if (config.legs.empty()) throw fail("robot config defines no legs");
 
-  // Path from the base down to `link`, as the list of joints, or throws when not below the base.
-  auto pathFromBase = [&](const std::string& link) {
-    std::vector<const JointDescription*> path;
+  // The base's rigid chain up to the URDF root: base = c_0, c_1 = parent of c_0, ..., c_k = root,
+  // each joined to the next by a fixed joint. T_b_anchor[c] = T_b_c = prod_{n<m} T_{c_n c_{n+1}}^-1
+  // over the fixed joints between the base and c (identity for the base itself). Every other link
+  // hangs below exactly one of these "anchors".
+  std::map<std::string, Isometry3> T_b_anchor;
+  std::map<std::string, std::string> joint_below_anchor;  // ancestor c_m -> fixed joint (c_m, c_{m-1})
+  std::string root = config.base_link;
+  {
+    T_b_anchor.emplace(config.base_link, Isometry3::Identity());
+    Isometry3 T_b_cur = Isometry3::Identity();
+    for (auto it = parent_joint_of.find(root); it != parent_joint_of.end(); it = parent_joint_of.find(root)) {
+      const JointDescription* j = it->second;
+      if (j->type != JointType::kFixed) {
+        std::string top = j->parent_link;
+        std::set<std::string> seen{root};
+        for (auto up = parent_joint_of.find(top); up != parent_joint_of.end() && seen.insert(top).second;
+             up = parent_joint_of.find(top))
+          top = up->second->parent_link;
+        throw fail("base link '" + config.base_link + "' hangs below the URDF root '" + top + "' through the moving joint '" +
+                   j->name + "' (parent link '" + j->parent_link + "'); the base must be the root or joined to it by fixed "
+                   "joints only: name as base_link a link above that joint");
+      }
+      if (T_b_anchor.count(j->parent_link)) throw fail("kinematic loop through link '" + j->parent_link + "'");
+      T_b_cur = T_b_cur * j->T_parent_child.inverse();
+      T_b_anchor.emplace(j->parent_link, T_b_cur);
+      joint_below_anchor.emplace(j->parent_link, j->name);
+      root = j->parent_link;
+    }
+  }
+
+  // The anchor a link hangs from and the joints from that anchor down to the link.
+  struct PathFromAnchor {
+    std::string anchor;
+    std::vector<const JointDescription*> joints;
+  };
+  auto pathFromAnchor = [&](const std::string& link) {
+    PathFromAnchor path;
     std::string cur = link;
     std::set<std::string> visited;
-    while (cur != config.base_link) {
+    while (!T_b_anchor.count(cur)) {
       if (!visited.insert(cur).second) throw fail("kinematic loop through link '" + cur + "'");
       auto it = parent_joint_of.find(cur);
       if (it == parent_joint_of.end())
-        throw fail("link '" + link + "' is not below the base link '" + config.base_link + "'");
-      path.push_back(it->second);
+        throw fail("link '" + link + "' is not connected to the base link '" + config.base_link + "'");
+      path.joints.push_back(it->second);
       cur = it->second->parent_link;
     }
-    std::reverse(path.begin(), path.end());
+    std::reverse(path.joints.begin(), path.joints.end());
+    path.anchor = cur;
     return path;
   };
 
   RobotModel model;
   model.name_ = description.name;
   model.base_link_ = config.base_link;
+  model.root_link_ = root;
 
   // Owner of each moving joint: (leg, link index).
   std::map<std::string, std::pair<int, int>> owner_of_joint;
@@ -86,13 +120,16 @@ RobotModel RobotModel::build(const RobotDescription& description, const RobotCon
     leg.foot_frame = lc.foot_frame;
     leg.foot_radius = lc.foot_radius;
     leg.first_joint = static_cast<int>(model.joint_names_.size());
-    Isometry3 T_acc = Isometry3::Identity();
-    for (const JointDescription* j : pathFromBase(lc.foot_frame)) {
+    const PathFromAnchor path = pathFromAnchor(lc.foot_frame);
+    // T_acc: the current frame in the previous moving link (in the base frame before the first).
+    Isometry3 T_acc = T_b_anchor.at(path.anchor);
+    for (const JointDescription* j : path.joints) {
       T_acc = T_acc * j->T_parent_child;
       if (j->type == JointType::kFixed) continue;
       if (owner_of_joint.count(j->name)) throw fail("joint '" + j->name + "' belongs to two legs");
       LegLink link;
       link.joint_name = j->name;
+      link.link_name = j->child_link;
       link.T_prev_joint = T_acc;
       link.axis = j->axis.normalized();
       link.lower = j->type == JointType::kContinuous ? -1e9 : j->lower;
@@ -118,29 +155,34 @@ RobotModel RobotModel::build(const RobotDescription& description, const RobotCon
     model.legs_.push_back(std::move(leg));
   }
 
-  // Lump every link's inertia into the moving link (or the base) it is rigidly attached to.
+  // Merge every link into the rigid body it belongs to: the moving leg link (or the base) it is
+  // joined to by fixed joints only (BodyInertia::combinedWith, in the owner's frame).
   model.base_inertia_ = links.at(config.base_link)->inertia;
   for (const auto& l : description.links) {
     if (l.name == config.base_link) continue;
-    const auto path = pathFromBase(l.name);
+    const PathFromAnchor path = pathFromAnchor(l.name);
+    const auto& joints = path.joints;
     // Last moving joint on the path owns the link.
     int last_moving = -1;
-    for (int k = 0; k < static_cast<int>(path.size()); ++k)
-      if (path[static_cast<std::size_t>(k)]->type != JointType::kFixed) last_moving = k;
-    Isometry3 T_owner_link = Isometry3::Identity();
-    for (int k = last_moving + 1; k < static_cast<int>(path.size()); ++k)
-      T_owner_link = T_owner_link * path[static_cast<std::size_t>(k)]->T_parent_child;
+    for (int k = 0; k < static_cast<int>(joints.size()); ++k)
+      if (joints[static_cast<std::size_t>(k)]->type != JointType::kFixed) last_moving = k;
+    Isometry3 T_owner_link = last_moving < 0 ? T_b_anchor.at(path.anchor) : Isometry3::Identity();
+    for (int k = last_moving + 1; k < static_cast<int>(joints.size()); ++k)
+      T_owner_link = T_owner_link * joints[static_cast<std::size_t>(k)]->T_parent_child;
     if (last_moving < 0) {
       model.base_inertia_ = model.base_inertia_.combinedWith(l.inertia, T_owner_link);
       model.fixed_frames_.emplace_back(l.name, T_owner_link);
+      model.base_merged_.push_back(
+          {l.name, joints.empty() ? joint_below_anchor.at(path.anchor) : joints.back()->name});
       continue;
     }
-    const std::string& jn = path[static_cast<std::size_t>(last_moving)]->name;
+    const std::string& jn = joints[static_cast<std::size_t>(last_moving)]->name;
     auto it = owner_of_joint.find(jn);
     if (it == owner_of_joint.end())
       throw fail("joint '" + jn + "' moves but lies on no leg (between the base and a foot frame)");
     LegLink& owner = model.legs_[static_cast<std::size_t>(it->second.first)].links[static_cast<std::size_t>(it->second.second)];
     owner.inertia = owner.inertia.combinedWith(l.inertia, T_owner_link);
+    if (last_moving + 1 < static_cast<int>(joints.size())) owner.merged.push_back({l.name, joints.back()->name});
   }
   model.total_mass_ = 0.0;
   for (const auto& l : description.links) model.total_mass_ += l.inertia.mass;

@@ -232,6 +232,46 @@ TEST(RobotModel, FixedJointsAreFoldedAndInertiaLumped) {
   EXPECT_LT((imu->p_b_imu - Vec3(0.1, 0.0, 0.08)).norm(), 1e-15);
 }
 
+TEST(RobotModel, BaseBelowTheRootThroughFixedJoints) {
+  // planarLeg under a massive root `mount` that carries the leg: mount -fixed-> base, and the hip
+  // hangs from mount, not from base. With `base` as the base the model is the one with `mount` as
+  // the base seen through T_base_mount; the base body is mount + base either way.
+  CodeRobot r = test::planarLeg();
+  test::addLink(r.description, "mount", test::body(2.0, Vec3(0.03, -0.02, 0.01), Vec3(0.01, 0.02, 0.03), 0.2, 0.0, 0.1));
+  const Isometry3 T_mount_base = test::pose(Vec3(0.05, 0.02, 0.1), 0.1, -0.2, 0.4);
+  test::addJoint(r.description, "mount_fixed", JointType::kFixed, "mount", "base", T_mount_base);
+  r.description.joints[0].parent_link = "mount";  // hip
+  CodeRobot at_root = r;
+  at_root.config.base_link = "mount";
+  const RobotModel m = r.build();
+  const RobotModel m_root = at_root.build();
+  EXPECT_EQ(m.rootLink(), "mount");
+  EXPECT_EQ(m_root.rootLink(), "mount");
+  const Isometry3 T_base_mount = T_mount_base.inverse();
+  ASSERT_TRUE(m.fixedFrameInBase("mount"));
+  EXPECT_LT((m.fixedFrameInBase("mount")->matrix() - T_base_mount.matrix()).norm(), 1e-15);
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Eigen::VectorXd q = randomQ(rng, 2);
+    EXPECT_LT((footPosition(m.leg(0), q) - T_base_mount * footPosition(m_root.leg(0), q)).norm(), 1e-14);
+    EXPECT_LT((footJacobian(m.leg(0), q) - T_base_mount.linear() * footJacobian(m_root.leg(0), q)).norm(), 1e-14);
+  }
+  const BodyInertia& b = m.baseInertia();
+  const BodyInertia& b_root = m_root.baseInertia();
+  EXPECT_NEAR(b.mass, 7.0, 1e-14);
+  EXPECT_LT((b.com - T_base_mount * b_root.com).norm(), 1e-15);
+  EXPECT_LT((b.inertia_com - T_base_mount.linear() * b_root.inertia_com * T_base_mount.linear().transpose()).norm(), 1e-14);
+  ASSERT_EQ(m.baseMerged().size(), 1u);
+  EXPECT_EQ(m.baseMerged()[0].link, "mount");
+  EXPECT_EQ(m.baseMerged()[0].fixed_joint, "mount_fixed");
+  ASSERT_EQ(m_root.baseMerged().size(), 1u);
+  EXPECT_EQ(m_root.baseMerged()[0].link, "base");
+  EXPECT_EQ(m_root.baseMerged()[0].fixed_joint, "mount_fixed");
+  // The foot is merged into the shank in both.
+  ASSERT_EQ(m.leg(0).links[1].merged.size(), 1u);
+  EXPECT_EQ(m.leg(0).links[1].merged[0].link, "foot");
+}
+
 TEST(RobotModel, CombinedInertiaIsAssociativeAndShiftsCorrectly) {
   // Two point masses 1 kg at +-0.1 m on x: CoM at 0, Iyy = Izz = 0.02, Ixx = 0.
   BodyInertia a;
@@ -306,11 +346,11 @@ TEST(RobotModelErrors, TooManyJointsOnALeg) {
   });
 }
 
-TEST(RobotModelErrors, BaseWithAParent) {
+TEST(RobotModelErrors, BaseBelowAMovingJoint) {
   CodeRobot r = test::planarLeg();
   r.config.base_link = "thigh";
   r.config.legs[0].foot_frame = "foot";
-  expectBadRobot(r, "base link 'thigh' has a parent joint");
+  expectBadRobot(r, "base link 'thigh' hangs below the URDF root 'base' through the moving joint 'hip'");
 }
 
 TEST(RobotModelErrors, TwoLegsSharingAJoint) {
