@@ -7,5 +7,6 @@ proprio_test(NAME test_core
     test_robot_loader.cpp
     test_atomic_output.cpp
     test_fast_paths.cpp
+    test_unitree_like.cpp
   DEPS proprio::core proprio_test_helpers
   TIMEOUT 120)

@@ -11,6 +11,7 @@
 #include "proprio/core/leg_kinematics.hpp"
 #include "proprio/core/robot_loader.hpp"
 #include "proprio/core/robot_model.hpp"
+#include "unitree_like_urdf.hpp"
 
 namespace proprio::test {
 
@@ -177,6 +178,18 @@ inline CodeRobot fixedJointLeg() {
   return r;
 }
 
+/// The Unitree-style quadruped of unitree_like_urdf.hpp (massless root `base` -> fixed -> `trunk`,
+/// FR/FL/RR/RL legs, feet as fixed links), parsed from its URDF text, with `base_link` as the base.
+inline CodeRobot unitreeLike(const std::string& base_link) {
+  CodeRobot r;
+  r.description = parseUrdfString(unitreeLikeUrdf(), "unitree_like.urdf");
+  r.config.base_link = base_link;
+  for (const auto& leg : kUnitreeLikeLegs)
+    r.config.legs.push_back({leg.name, std::string(leg.name) + "_foot", 0.02, {0.0, 0.9, -1.8}});
+  r.config.imus = {{"imu", "imu_link"}};
+  return r;
+}
+
 /// The shipped HyQ, as a description and config (read from datasets/robots/hyq).
 inline CodeRobot hyq() {
   CodeRobot r;
@@ -215,7 +228,12 @@ inline RefLeg makeRefLeg(const CodeRobot& robot, const Leg& leg) {
     r.inertia = l.inertia;
     std::string cur = l.name;
     while (cur != robot.config.base_link) {
-      const JointDescription* j = parent_joint.at(cur);
+      auto it_j = parent_joint.find(cur);
+      if (it_j == parent_joint.end()) {  // above the base (a root it hangs from): on no leg
+        r.q_index.assign(1, -2);
+        return r;
+      }
+      const JointDescription* j = it_j->second;
       r.path.insert(r.path.begin(), j);
       int idx = -1;
       if (j->type != JointType::kFixed) {

@@ -29,10 +29,13 @@ namespace proprio {
 namespace {
 
 /// The test robots with three-joint legs: HyQ's (axis-aligned joints), the hexapod's (rotated
-/// joint frames) and the fixed-joint chain's (rotated frames, a diagonal axis, lumped inertias).
+/// joint frames), the fixed-joint chain's (rotated frames, a diagonal axis, lumped inertias) and
+/// the Unitree-style robot's with either base (merged feet; base `base` turns every leg's frame).
 std::vector<RobotModel> threeJointRobots() {
   std::vector<RobotModel> robots;
-  for (const auto& robot : {test::hexapod(), test::fixedJointLeg(), test::hyq()}) robots.push_back(robot.build());
+  for (const auto& robot : {test::hexapod(), test::fixedJointLeg(), test::hyq(), test::unitreeLike("trunk"),
+                            test::unitreeLike("base")})
+    robots.push_back(robot.build());
   return robots;
 }
 
@@ -106,7 +109,8 @@ TEST(FastPaths, GrfFallsBackOnSingularAndNearlySingularJ) {
 TEST(FastPaths, BiasTorquesFromKinematicsMatchLegBiasTorques) {
   std::mt19937 rng(13);
   std::uniform_real_distribution<double> u(-1.5, 1.5);
-  for (const auto& robot : {test::planarLeg(), test::biped(), test::hexapod(), test::fixedJointLeg(), test::hyq()}) {
+  for (const auto& robot : {test::planarLeg(), test::biped(), test::hexapod(), test::fixedJointLeg(), test::hyq(),
+                            test::unitreeLike("trunk"), test::unitreeLike("base")}) {
     const RobotModel m = robot.build();
     for (const Leg& leg : m.legs()) {
       for (int trial = 0; trial < 20; ++trial) {
@@ -131,11 +135,10 @@ TEST(FastPaths, BiasTorquesFromKinematicsMatchLegBiasTorques) {
 }
 
 TEST(FastPaths, ThreeJointPairMatchesGeneralKinematicsAndBiasTorques) {
-  // Every three-joint leg: HyQ's (axis-aligned joints), the hexapod's (rotated joint frames) and
-  // the fixed-joint chain's (rotated frames, a diagonal axis, lumped inertias).
+  // Every three-joint leg of threeJointRobots().
   const std::vector<RobotModel> robots = threeJointRobots();
   const std::vector<const Leg*> legs = threeJointLegs(robots);
-  ASSERT_EQ(legs.size(), 11u);
+  ASSERT_EQ(legs.size(), 19u);
   std::mt19937 rng(16);
   std::uniform_real_distribution<double> u(-1.5, 1.5);
   auto random3 = [&](double scale) { return Vec3(scale * u(rng), scale * u(rng), scale * u(rng)); };
@@ -196,7 +199,7 @@ TEST(FastPaths, ThreeJointPairMatchesGeneralKinematicsAndBiasTorques) {
       }
     }
   }
-  EXPECT_EQ(cases, 11 * 11 * 10 * 2);
+  EXPECT_EQ(cases, 19 * 19 * 10 * 2);
   std::printf("three-joint pair path: worst relative difference h %.2e, J %.2e\n", worst_h, worst_J);
 }
 

@@ -31,7 +31,9 @@ std::vector<NamedRobot> allRobots() {
           {"biped", test::biped()},
           {"hexapod", test::hexapod()},
           {"fixed_chain", test::fixedJointLeg()},
-          {"hyq", test::hyq()}};
+          {"hyq", test::hyq()},
+          {"unitree_like base trunk", test::unitreeLike("trunk")},
+          {"unitree_like base base", test::unitreeLike("base")}};
 }
 
 VectorXd randomVec(std::mt19937& rng, int n, double range) {

@@ -23,7 +23,9 @@ std::vector<NamedRobot> allRobots() {
           {"biped", test::biped()},
           {"hexapod", test::hexapod()},
           {"fixed_chain", test::fixedJointLeg()},
-          {"hyq", test::hyq()}};
+          {"hyq", test::hyq()},
+          {"unitree_like base trunk", test::unitreeLike("trunk")},
+          {"unitree_like base base", test::unitreeLike("base")}};
 }
 
 Eigen::VectorXd randomQ(std::mt19937& rng, int n, double range = 1.5) {
@@ -139,7 +141,7 @@ TEST(RobotModel, FootJacobianMatchesCentralDifferences) {
       }
     }
   }
-  EXPECT_EQ(checked, 20 * (1 + 2 + 6 + 1 + 4));
+  EXPECT_EQ(checked, 20 * (1 + 2 + 6 + 1 + 4 + 4 + 4));
 }
 
 TEST(RobotModel, FixedJointsAreFoldedAndInertiaLumped) {
