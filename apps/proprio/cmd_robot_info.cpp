@@ -1,5 +1,6 @@
-// proprio robot-info [--robot NAME | --config robot.yaml]: legs, joints, IMUs, masses and the
-// foot positions at the nominal stance.
+// proprio robot-info [--robot NAME | --config robot.yaml]: the base link, the links merged into
+// each rigid body through fixed joints, legs, joints, IMUs, masses and the foot positions at the
+// nominal stance.
 #include <cstdio>
 #include <iostream>
 
@@ -11,9 +12,27 @@ namespace {
 
 constexpr double kRadToDeg = 57.29577951308232;
 
+/// "merged into BODY: link (fixed joint j), ..." for a body with merged links.
+void printMerged(const std::string& body, const std::vector<proprio::MergedLink>& merged) {
+  if (merged.empty()) return;
+  std::string line = "  merged into " + body + ":";
+  for (std::size_t k = 0; k < merged.size(); ++k)
+    line += (k ? ", " : " ") + merged[k].link + " (fixed joint " + merged[k].fixed_joint + ")";
+  std::printf("%s\n", line.c_str());
+}
+
 void printRobot(const proprio::RobotModel& m) {
   std::printf("robot %s: %d legs, %d actuated joints, total mass %.2f kg (base %.2f kg)\n", m.name().c_str(),
               m.numLegs(), m.numJoints(), m.totalMass(), m.baseInertia().mass);
+  if (m.rootLink() == m.baseLink())
+    std::printf("base link %s (the URDF root); frame b of every position below\n", m.baseLink().c_str());
+  else
+    std::printf("base link %s (below the URDF root %s through fixed joints); frame b of every position below\n",
+                m.baseLink().c_str(), m.rootLink().c_str());
+  std::printf("links joined by fixed joints are merged into one rigid body (masses and inertias combined):\n");
+  printMerged(m.baseLink(), m.baseMerged());
+  for (const auto& leg : m.legs())
+    for (const auto& l : leg.links) printMerged(l.link_name, l.merged);
   std::printf("\njoints (log order)          lower [deg]  upper [deg]  effort [N m]\n");
   for (const auto& leg : m.legs()) {
     for (const auto& l : leg.links)

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "proprio/datasets/outputs.hpp"
+#include "unitree_like_urdf.hpp"
 
 namespace fs = std::filesystem;
 
@@ -101,6 +102,38 @@ TEST_F(CliTest, RobotInfoPrintsTheHyqTable) {
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("4 legs, 12 actuated joints"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("lf_foot"), std::string::npos);
+}
+
+TEST_F(CliTest, RobotInfoShowsTheBaseAndTheMergedLinks) {
+  // A published-style description: trunk below a massless root `base` through a fixed joint.
+  std::ofstream(dir_ / "robot.urdf") << proprio::test::unitreeLikeUrdf();
+  std::ofstream(dir_ / "trunk.yaml") << proprio::test::unitreeLikeRobotYaml("trunk", "robot.urdf");
+  std::ofstream(dir_ / "base.yaml") << proprio::test::unitreeLikeRobotYaml("base", "robot.urdf");
+  Result r = runCli("robot-info --config " + (dir_ / "trunk.yaml").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("4 legs, 12 actuated joints"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("base link trunk (below the URDF root base through fixed joints)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("merged into trunk: base (fixed joint floating_base), imu_link (fixed joint imu_joint)\n"),
+            std::string::npos)
+      << r.output;
+  for (const char* leg : {"FR", "FL", "RR", "RL"}) {
+    const std::string l = leg;
+    EXPECT_NE(r.output.find("merged into " + l + "_calf: " + l + "_foot (fixed joint " + l + "_foot_fixed)\n"),
+              std::string::npos)
+        << r.output;
+  }
+  r = runCli("robot-info --config " + (dir_ / "base.yaml").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("base link base (the URDF root)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("merged into base: imu_link (fixed joint imu_joint), trunk (fixed joint floating_base)\n"),
+            std::string::npos)
+      << r.output;
+  // A base the URDF lacks: exit 2, the URDF named.
+  std::ofstream(dir_ / "torso.yaml") << proprio::test::unitreeLikeRobotYaml("torso", "robot.urdf");
+  r = runCli("robot-info --config " + (dir_ / "torso.yaml").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find((dir_ / "robot.urdf").string()), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("base link 'torso' is not in the URDF"), std::string::npos) << r.output;
 }
 
 TEST_F(CliTest, UnknownRobotIsBadInput) {
