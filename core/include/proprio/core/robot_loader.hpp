@@ -8,6 +8,11 @@
 //     - {name: LF, foot_frame: lf_foot, foot_radius: 0.02}
 //   imus:
 //     - {name: kvh1775, frame: imu_kvh1775}
+//
+// base_link may be the URDF root or a link joined to the root by fixed joints only (published
+// descriptions hang `trunk` below a massless `base`: either may be named); the model is expressed
+// in that link's frame. Links joined by fixed joints are merged into one rigid body, inertias
+// combined (RobotModel, robot_model.hpp).
 #pragma once
 
 #include <filesystem>
