@@ -11,7 +11,7 @@
 #include "proprio/core/leg_kinematics.hpp"
 #include "proprio/core/robot_loader.hpp"
 #include "proprio/core/robot_model.hpp"
-#include "unitree_like_urdf.hpp"
+#include "../common/unitree_like_urdf.hpp"
 
 namespace proprio::test {
 
