@@ -49,15 +49,23 @@ install_deps() {
   "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 }
 
-build() {
-  install_deps
+# Configures a Release build folder DIR with the extra cmake arguments (once; later calls only set
+# PROPRIO_WERROR: on under CI, off otherwise).
+configure() {
+  local dir="$1"
+  shift
   local werror=OFF
   [ "${CI:-}" = "true" ] && werror=ON
-  if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
-    cmake -S "$here" -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DPROPRIO_WERROR="$werror" >/dev/null
+  if [ ! -f "$dir/CMakeCache.txt" ]; then
+    cmake -S "$here" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" -DPROPRIO_WERROR="$werror" >/dev/null
   else
-    cmake "$BUILD_DIR" -DPROPRIO_WERROR="$werror" >/dev/null
+    cmake "$dir" -DPROPRIO_WERROR="$werror" >/dev/null
   fi
+}
+
+build() {
+  install_deps
+  configure "$BUILD_DIR"
   log "building ($JOBS jobs) into $BUILD_DIR"
   cmake --build "$BUILD_DIR" -j "$JOBS"
 }
@@ -71,14 +79,7 @@ TSAN_DIR="${PROPRIO_TSAN_DIR:-$here/build-tsan}"
 TSAN_TESTS='^(OutputWriter|Stream|CliTest)\.'
 tsan() {
   install_deps
-  local werror=OFF
-  [ "${CI:-}" = "true" ] && werror=ON
-  if [ ! -f "$TSAN_DIR/CMakeCache.txt" ]; then
-    cmake -S "$here" -B "$TSAN_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DPROPRIO_SANITIZE=thread \
-      -DPROPRIO_BUILD_BENCH=OFF -DPROPRIO_WERROR="$werror" >/dev/null
-  else
-    cmake "$TSAN_DIR" -DPROPRIO_WERROR="$werror" >/dev/null
-  fi
+  configure "$TSAN_DIR" -DPROPRIO_SANITIZE=thread -DPROPRIO_BUILD_BENCH=OFF
   log "building the ThreadSanitizer targets ($JOBS jobs) into $TSAN_DIR"
   cmake --build "$TSAN_DIR" -j "$JOBS" --target proprio test_datasets test_cli
   cd "$TSAN_DIR"
@@ -97,14 +98,7 @@ ASAN_TARGETS=(test_core test_legged test_datasets test_bag)
 ASAN_TESTS='^(AtomicOutput|FastPaths|Hyq|Imu|InputErrorFormat|LegDynamics|RobotConfig|RobotModel|RobotModelErrors|ShippedRobots|So3|UrdfLoader|Compliance|Contact|ImuFrontEnd|InitialState|LegOdometry|Rolling|SoftContact|StanceTracker|TerrainMap|Csv|Dataset|Malformed|OutputWriter|Outputs|Playback|Stream|Summary|BagErrors|BagReader|MessageDecode|MessageSchema)\.'
 asan() {
   install_deps
-  local werror=OFF
-  [ "${CI:-}" = "true" ] && werror=ON
-  if [ ! -f "$ASAN_DIR/CMakeCache.txt" ]; then
-    cmake -S "$here" -B "$ASAN_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DPROPRIO_SANITIZE=address,undefined \
-      -DPROPRIO_BUILD_BENCH=OFF -DPROPRIO_WERROR="$werror" >/dev/null
-  else
-    cmake "$ASAN_DIR" -DPROPRIO_WERROR="$werror" >/dev/null
-  fi
+  configure "$ASAN_DIR" -DPROPRIO_SANITIZE=address,undefined -DPROPRIO_BUILD_BENCH=OFF
   local targets=(--target "${ASAN_TARGETS[@]}") tests=(-R "$ASAN_TESTS")
   [ "${1:-}" = "all" ] && targets=() tests=()
   log "building with AddressSanitizer + UBSan ($JOBS jobs) into $ASAN_DIR"
