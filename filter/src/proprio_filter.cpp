@@ -283,15 +283,20 @@ void ProprioFilter::terrainStage(const legged::LeggedSample& in, double dt) {
       e.secant_stiffness = legged::secantStiffness(e.mean_load_n, th, options_.terrain.compliance);
       e.max_sinkage_m = lt.max_sinkage;
       if (finished_.size() < finished_.capacity()) finished_.push_back(e);
-      // A touchdown bounce is not a spot's reference height. (Unlike the smoother, the filter
-      // keeps a leg's first stances as references: it cannot re-solve them once its compliance has
-      // converged, and the spot's later stances would otherwise drift with its transient.)
-      kf.liftoff(l, map_, lt.contact_samples >= kMinReferenceSamples);
+      // A touchdown bounce is not a spot's reference height, nor a stance the log began in: its
+      // foothold was placed with the prior's static sinkage under the standing load, which on
+      // unknown ground may be off by the whole sinkage (home engine's foam: 5 cm; as the spot's
+      // reference it held the 300 s trot's z 4.7 cm low with a 1 cm sigma). (Unlike the
+      // smoother, the filter keeps a leg's other first stances as references: it cannot re-solve
+      // them once its compliance has converged, and the spot's later stances would otherwise
+      // drift with its transient.)
+      kf.liftoff(l, map_, lt.contact_samples >= kMinReferenceSamples && lt.touchdown_seen);
       ++stats_.stances;
     }
     if (ts.touchdown) {
       kf.touchdown(l, in.t, position() + m_w, force_z, map_, ts.id);
       lt = LegTerrain{};
+      lt.touchdown_seen = terrain_samples_ > 0;
       lt.rolling.reset(R_w_b_ * kin_.footRotation(l));
       lt.t_last_contact = in.t;
     } else if (ts.in_stance && kf.inStance(l)) {
@@ -321,6 +326,7 @@ void ProprioFilter::terrainStage(const legged::LeggedSample& in, double dt) {
   }
   stats_.height_priors = kf.heightPriors();
   stats_.height_rejected = kf.heightRejected();
+  ++terrain_samples_;
 }
 
 void ProprioFilter::flushStances(legged::EstimateSink& sink) {

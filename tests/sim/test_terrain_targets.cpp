@@ -169,7 +169,6 @@ std::vector<StanceRow> stancesIn(const std::vector<StanceRow>& all, const std::s
 const std::vector<std::string>& knownUnmet() {
   static const std::vector<std::string> list = {
       // trotting in place, 300 s
-      "home/foam/nees_p_inside_ge_0.80/filter_terrain",
       "home/foam_slow/foam_stiffness_within_25pct/filter_terrain",
       "home/foam_slow/foam_stiffness_within_25pct/smoother_terrain",
       "mujoco/rigid/nees_p_inside_ge_0.80/filter_terrain",

@@ -210,8 +210,12 @@ class ProprioFilter final : public legged::Estimator {
     int contact_samples = 0;
     double max_sinkage = 0.0;
     double t_last_contact = 0.0;
+    /// false for a stance already open at the first sample: the foot was loaded before the log
+    /// began, its sinkage at touchdown was never seen (its foothold is no spot's reference).
+    bool touchdown_seen = true;
     legged::RollingAccumulator rolling;  ///< the foot's rolling since touchdown
   };
+  long long terrain_samples_ = 0;  ///< samples through terrainStage
   std::vector<LegTerrain> leg_terrain_;
   std::vector<legged::StanceEstimate> finished_;  ///< reserved: flushed after every update
   mutable legged::LeggedEstimate estimate_;
