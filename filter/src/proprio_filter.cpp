@@ -63,6 +63,7 @@ ProprioFilter::ProprioFilter(std::shared_ptr<const RobotModel> model, const ImuE
       xkf_(options.xkf, -options.gravity_w, options.gravity_w.norm()),
       kf_(options.kf),
       stance_(new bool[static_cast<std::size_t>(model_->numLegs())]()),
+      feet_w_(std::make_unique<Vec3[]>(static_cast<std::size_t>(model_->numLegs()))),
       tracker_(model_->numLegs(), options.terrain.stance),
       leg_terrain_(static_cast<std::size_t>(model_->numLegs())),
       leg_estimates_(static_cast<std::size_t>(model_->numLegs())) {
@@ -258,7 +259,8 @@ void ProprioFilter::attitudeStage(const legged::LeggedSample& in, const Vec3& om
 void ProprioFilter::terrainStage(const legged::LeggedSample& in, double dt) {
   TerrainKalmanFilter& kf = *tkf_;
   const int nl = model_->numLegs();
-  tracker_.update(in.t, stance_.get());
+  for (int l = 0; l < nl; ++l) feet_w_[static_cast<std::size_t>(l)] = position() + R_w_b_ * kin_.footPosition(l);
+  tracker_.update(in.t, stance_.get(), feet_w_.get());
   const double bin_s = 1.0 / options_.terrain.sample_rate_hz;
   for (int l = 0; l < nl; ++l) {
     const auto lu = static_cast<std::size_t>(l);
@@ -397,6 +399,7 @@ legged::EstimatorStatistics ProprioFilter::statistics() const {
           {"rejected_measurements", d(rejectedMeasurements())}};
   if (tkf_) {
     out.emplace_back("stances", d(s.stances));
+    out.emplace_back("stance_slide_splits", d(tracker_.slideSplits()));
     out.emplace_back("contact_updates", d(s.contact_updates));
     out.emplace_back("height_priors", d(s.height_priors));
     out.emplace_back("height_rejected", d(s.height_rejected));

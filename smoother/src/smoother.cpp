@@ -70,6 +70,7 @@ FactorGraphSmoother::FactorGraphSmoother(std::shared_ptr<const RobotModel> model
   open_stance_.assign(nl, -1);
   still_.assign(nl, 1.0);
   contact_flags_ = std::make_unique<bool[]>(nl);
+  feet_w_ = std::make_unique<Vec3[]>(static_cast<std::size_t>(nl));
   last_stance_.assign(nl, -1);
   leg_stances_.assign(nl, 0);
   last_value_.resize(nl);
@@ -583,7 +584,8 @@ void FactorGraphSmoother::addHeightLink(Stance& s) {
 void FactorGraphSmoother::terrainStage(const legged::LeggedSample& in, const NavBiasState& est) {
   const int nl = model_->numLegs();
   for (int l = 0; l < nl; ++l) contact_flags_[static_cast<std::size_t>(l)] = contact_.leg(l).alpha;
-  tracker_.update(in.t, contact_flags_.get());
+  for (int l = 0; l < nl; ++l) feet_w_[static_cast<std::size_t>(l)] = est.p_w_b + est.R_w_b * kin_.footPosition(l);
+  tracker_.update(in.t, contact_flags_.get(), feet_w_.get());
   const auto& o = options_.terrain;
   for (int l = 0; l < nl; ++l) {
     const auto lu = static_cast<std::size_t>(l);
@@ -713,6 +715,7 @@ legged::EstimatorStatistics FactorGraphSmoother::statistics() const {
           {"legodom_missing", d(stats_.legodom_missing)},
           {"solve_time_s", stats_.solve_time_s},
           {"stances", d(stats_.stances)},
+          {"stance_slide_splits", d(tracker_.slideSplits())},
           {"foothold_samples", d(stats_.foothold_samples)},
           {"height_links", d(stats_.height_links)},
           {"covariance_failures", d(stats_.covariance_failures)},

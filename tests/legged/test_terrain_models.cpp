@@ -37,6 +37,51 @@ TEST(StanceTracker, AHoleInTheDataEndsTheStanceAndOpensANewOne) {
   EXPECT_NEAR(s.t_touchdown, 2.15, 1e-12);
 }
 
+// A foot back on the ground after a short drop, but elsewhere (a scuff at the start of a swing),
+// has stepped: the stance ends and a new one opens there; back within merge_max_slide_m (chatter,
+// sinking vertically on foam) it goes on. Without positions, or with the option 0, drops merge.
+TEST(StanceTracker, AFootBackElsewhereAfterADropOpensANewStance) {
+  StanceOptions o;
+  o.merge_gap_s = 0.08;
+  o.merge_max_slide_m = 0.005;
+  for (const bool give_positions : {true, false}) {
+    StanceTracker tr(1, o);
+    int touchdowns = 0, liftoffs = 0;
+    for (int k = 0; k <= 400; ++k) {
+      const double t = 1e-3 * k;
+      // On from 0; a 20 ms drop at 0.100 s back 4 mm away, 30 mm down (sinking: merges); a 40 ms
+      // drop at 0.200 s back 12 mm away (splits).
+      const bool on = !(t >= 0.100 && t < 0.120) && !(t >= 0.200 && t < 0.240);
+      Vec3 p(0.0, 0.0, 0.0);
+      if (t >= 0.120) p = Vec3(0.004, 0.0, -0.03);
+      if (t >= 0.240) p = Vec3(0.004 + 0.012 / std::sqrt(2.0), 0.012 / std::sqrt(2.0), -0.03);
+      const bool flags[1] = {on};
+      tr.update(t, flags, give_positions ? &p : nullptr);
+      if (tr.leg(0).touchdown) ++touchdowns;
+      if (tr.leg(0).liftoff) {
+        ++liftoffs;
+        if (give_positions) {
+          EXPECT_NEAR(t, 0.240, 1e-9);
+        }
+      }
+    }
+    EXPECT_EQ(touchdowns, give_positions ? 2 : 1);
+    EXPECT_EQ(liftoffs, give_positions ? 1 : 0);
+    EXPECT_EQ(tr.slideSplits(), give_positions ? 1 : 0);
+  }
+  o.merge_max_slide_m = 0.0;  // never
+  StanceTracker off(1, o);
+  const bool on[1] = {true}, drop[1] = {false};
+  const Vec3 here(0.0, 0.0, 0.0), there(0.5, 0.0, 0.0);
+  off.update(0.0, on, &here);
+  off.update(0.01, drop, &here);
+  off.update(0.02, on, &there);
+  EXPECT_FALSE(off.leg(0).liftoff);
+  EXPECT_EQ(off.slideSplits(), 0);
+  o.merge_max_slide_m = -0.01;
+  EXPECT_THROW(o.validate(), InputError);
+}
+
 // The sensor monitor counts clipped IMU axes, dead torque channels and encoder spikes, and stays
 // quiet on a live quantised sensor (its noise does not repeat its largest reading exactly).
 TEST(SensorMonitor, CountsClippingDeadTorqueAndSpikesNotQuantisedRest) {

@@ -171,7 +171,6 @@ const std::vector<std::string>& knownUnmet() {
       // trotting in place, 300 s
       "home/foam_slow/foam_stiffness_within_25pct/filter_terrain",
       "home/foam_slow/foam_stiffness_within_25pct/smoother_terrain",
-      "mujoco/rigid/nees_p_inside_ge_0.80/filter_terrain",
       "home/rigid/roll_pitch_le_old_smoother/smoother_terrain",
       "mujoco/rigid/roll_pitch_le_old_smoother/smoother_terrain",
       "mujoco/foam/foam_stiffness_within_25pct/filter_terrain",

@@ -55,6 +55,8 @@ std::vector<config::OptionEntry> terrainSchema(bool& enabled, ComplianceOptions&
                      "compliance law: F = k d + c d' or F = k d^n + c d^n d'"),
       field("exponent", &compliance.exponent, "[-] n of the Hunt-Crossley law"),
       field("merge_gap_s", &stance.merge_gap_s, "[s] a contact drop this short does not end a stance"),
+      field("merge_max_slide_m", &stance.merge_max_slide_m,
+            "[m] ... unless the foot comes back this far (horizontally) from where it left (0: never)"),
       config::section("height", "terrain height continuity between footholds",
                       {field("enabled", &height.enabled, "relate new footholds to the nearest earlier one"),
                        field("radius_m", &height.radius_m, "[m] search radius for the earlier foothold"),

@@ -179,6 +179,7 @@ class ProprioFilter final : public legged::Estimator {
   AttitudeXkf xkf_;
   LtvKalmanFilter kf_;
   std::unique_ptr<bool[]> stance_;
+  std::unique_ptr<Vec3[]> feet_w_;  ///< per leg: the foot in the world at this sample (terrain-aware)
 
   bool initialized_ = false;
   /// The last finite state (guard).

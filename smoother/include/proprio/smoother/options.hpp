@@ -23,6 +23,17 @@
 
 namespace proprio::smoother {
 
+/// The smoothers do not split a stance where the foot comes back elsewhere after a drop
+/// (legged::StanceOptions::merge_max_slide_m = 0): on MuJoCo's rigid trot in place (300 s, seed
+/// 1) splitting at the feet's scuffs took the terrain-aware fixed-lag smoother's pitch RMSE
+/// from 0.109 to 0.191 deg and its ATE from 0.029 to 0.038 m (why was not isolated), while the
+/// filter gained (x drift -0.84 -> -0.36 m).
+inline legged::StanceOptions smootherStanceDefaults() {
+  legged::StanceOptions s;
+  s.merge_max_slide_m = 0.0;
+  return s;
+}
+
 enum class Mode { kFixedLag, kBatch };
 
 struct SmootherOptions {
@@ -107,7 +118,7 @@ struct SmootherOptions {
     double prior_damping = 1e4;      ///< c of that prior [N s/m^(n+1)], > 0
     double prior_sigma_log = 4.0;    ///< its sigma of log k and log c [-], > 0
     legged::TerrainHeightOptions height;  ///< height continuity of footholds
-    legged::StanceOptions stance;         ///< stance segmentation of the contact flags
+    legged::StanceOptions stance = smootherStanceDefaults();  ///< stance segmentation of the contact flags
   } terrain;
 
   struct Solver {

@@ -193,6 +193,7 @@ class FactorGraphSmoother final : public legged::Estimator {
   legged::TerrainMap map_;
   std::vector<std::unique_ptr<Stance>> stances_;  ///< fixed-lag: those in the window; batch: all
   std::unique_ptr<bool[]> contact_flags_;         ///< per leg: the detector's flag at this sample
+  std::unique_ptr<Vec3[]> feet_w_;                ///< per leg: the foot in the world at this sample
   std::vector<double> still_;                     ///< per leg: weight of its velocity sample, from the law's sinkage rate
   std::vector<long long> open_stance_;            ///< per leg: id of the open stance, or -1
   std::vector<long long> last_stance_;            ///< per leg: id of the latest stance, or -1
