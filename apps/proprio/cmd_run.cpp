@@ -34,6 +34,7 @@
 
 #include "commands.hpp"
 #include "estimators.hpp"
+#include "proprio/legged/motion_monitor.hpp"
 #include "proprio/legged/sensor_monitor.hpp"
 #include "proprio/core/atomic_output.hpp"
 #include "proprio/core/error.hpp"
@@ -73,6 +74,21 @@ std::vector<std::string> warningsOf(const nlohmann::json& st) {
     std::snprintf(buf, sizeof buf, "%.0f joint angle step%s faster than any actuator (encoder spikes)", n, n == 1 ? "" : "s");
     out.emplace_back(buf);
   }
+  if (const double n = num("stuck_encoders"); n > 0) {
+    std::snprintf(buf, sizeof buf, "%.0f episode%s of a joint angle frozen while its leg moves (a stuck encoder)", n,
+                  n == 1 ? "" : "s");
+    out.emplace_back(buf);
+  }
+  if (const double n = num("flight_phases"); n > 0) {
+    std::snprintf(buf, sizeof buf, "%.0f flight phase%s (no foot in contact, %.3f s in total): no leg odometry, IMU prediction only",
+                  n, n == 1 ? "" : "s", num("flight_time_s"));
+    out.emplace_back(buf);
+  }
+  if (const double n = num("slip_episodes"); n > 0) {
+    std::snprintf(buf, sizeof buf, "%.0f episode%s of a stance foot slipping (%.0f samples with the stance feet moving in the world)",
+                  n, n == 1 ? "" : "s", num("slip_samples"));
+    out.emplace_back(buf);
+  }
   if (const double n = num("rejected_samples"); n > 0) {
     std::snprintf(buf, sizeof buf, "%.0f samples rejected (non-finite or out-of-range values, or time not increasing)", n);
     out.emplace_back(buf);
@@ -80,6 +96,34 @@ std::vector<std::string> warningsOf(const nlohmann::json& st) {
   return out;
 }
 
+
+/// Forwards every estimate to a sink and to the motion monitor (flight, slip) on the way. A
+/// causal estimator's estimate is written right after the update with `sample` (runEstimator):
+/// the monitor checks every stance foot; the batch smoother's come at finish(), without their
+/// samples: the stance feet's mean.
+class MonitoredSink final : public proprio::legged::EstimateSink {
+ public:
+  MonitoredSink(proprio::legged::EstimateSink& inner, const proprio::RobotModel& robot, const proprio::Mat3& R_b_imu,
+                const proprio::legged::LeggedSample& sample, bool streaming)
+      : inner_(inner), monitor_(robot, R_b_imu), sample_(sample), streaming_(streaming) {}
+  void begin(const proprio::legged::EstimateLayout& layout) override { inner_.begin(layout); }
+  void write(const proprio::legged::LeggedEstimate& e) override {
+    if (streaming_)
+      monitor_.update(e, sample_);
+    else
+      monitor_.update(e);
+    inner_.write(e);
+  }
+  void writeStance(const proprio::legged::StanceEstimate& s) override { inner_.writeStance(s); }
+  void end() override { inner_.end(); }
+  const proprio::legged::MotionHealth& health() const { return monitor_.health(); }
+
+ private:
+  proprio::legged::EstimateSink& inner_;
+  proprio::legged::MotionMonitor monitor_;
+  const proprio::legged::LeggedSample& sample_;
+  bool streaming_;
+};
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -332,7 +376,13 @@ class RunCommand {
     try {
       const std::unique_ptr<proprio::legged::Estimator> est = e.make(head_, section, args_.config, r.used_config);
       proprio::legged::LeggedSample sample(head_.robot->numJoints());
-      proprio::legged::SensorMonitor monitor(head_.robot->numJoints());
+      std::vector<int> joint_leg(static_cast<std::size_t>(head_.robot->numJoints()), -1);
+      for (int l = 0; l < head_.robot->numLegs(); ++l) {
+        const proprio::Leg& leg = head_.robot->legs()[static_cast<std::size_t>(l)];
+        for (int i = 0; i < leg.dof; ++i) joint_leg[static_cast<std::size_t>(leg.first_joint + i)] = l;
+      }
+      proprio::legged::SensorMonitor monitor(head_.robot->numJoints(), std::move(joint_leg));
+      MonitoredSink monitored(*sink, *head_.robot, head_.meta.R_b_imu, sample, !est->outputsAtFinish());
       std::size_t k = 0;
       const auto next = [&](proprio::legged::LeggedSample& s) {
         if (!sensors.next(s)) return false;
@@ -340,12 +390,18 @@ class RunCommand {
         if (++k % 2048 == 0) bar(sensors.progress());
         return true;
       };
-      proprio::legged::runEstimator(*est, sample, next, *sink);
+      proprio::legged::runEstimator(*est, sample, next, monitored);
       r.stats = proprio::cli::statisticsJson(*est);
       const proprio::legged::SensorHealth& h = monitor.health();
       r.stats["imu_saturations"] = h.imu_saturations;
       r.stats["dead_torques"] = h.dead_torques;
       r.stats["encoder_spikes"] = h.encoder_spikes;
+      r.stats["stuck_encoders"] = h.stuck_encoders;
+      const proprio::legged::MotionHealth& mh = monitored.health();
+      r.stats["flight_phases"] = mh.flight_phases;
+      r.stats["flight_time_s"] = mh.flight_time_s;
+      r.stats["slip_episodes"] = mh.slip_episodes;
+      r.stats["slip_samples"] = mh.slip_samples;
     } catch (...) {
       estimator_error = std::current_exception();
     }

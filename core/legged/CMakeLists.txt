@@ -15,4 +15,5 @@ proprio_library(NAME legged
     src/stance.cpp
     src/gap.cpp
     src/sensor_monitor.cpp
+    src/motion_monitor.cpp
   DEPS proprio::core)

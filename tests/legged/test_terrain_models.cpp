@@ -7,6 +7,7 @@
 
 #include "proprio/core/error.hpp"
 #include "proprio/legged/compliance.hpp"
+#include "proprio/legged/motion_monitor.hpp"
 #include "proprio/legged/sample.hpp"
 #include "proprio/legged/sensor_monitor.hpp"
 #include "proprio/legged/stance.hpp"
@@ -110,6 +111,68 @@ TEST(SensorMonitor, CountsClippingDeadTorqueAndSpikesNotQuantisedRest) {
   EXPECT_EQ(m.health().imu_saturations, 2);
   EXPECT_EQ(m.health().dead_torques, 1);
   EXPECT_EQ(m.health().encoder_spikes, 2);
+}
+
+// A stuck encoder: one exact angle for >= stuck_s while the other joints of its leg move; a still
+// leg (all its joints quantised at one value) and a joint without a leg are not counted.
+TEST(SensorMonitor, CountsAStuckEncoderOnlyWhileItsLegMoves) {
+  // Two legs of two joints; leg 1 stands still for the whole run.
+  SensorMonitor m(4, std::vector<int>{0, 0, 1, 1});
+  LeggedSample s(4);
+  const double lsb = 7.85e-5;  // an 80000-count encoder [rad]
+  const auto quantised = [&](double q) { return lsb * std::round(q / lsb); };
+  for (int k = 0; k < 3000; ++k) {
+    s.t = 1e-3 * k;
+    const bool stuck = k >= 1000 && k < 1500;  // joint 1 frozen for 0.5 s
+    s.q(0) = quantised(0.3 * std::sin(2 * M_PI * 1.4 * s.t));
+    s.q(1) = stuck ? s.q(1) : quantised(-0.6 + 0.4 * std::sin(2 * M_PI * 1.4 * s.t + 1.0));
+    s.q(2) = quantised(0.2);
+    s.q(3) = quantised(-0.7);
+    s.tau.setConstant(5.0);
+    m.update(s);
+    if (k == 1150) {
+      EXPECT_EQ(m.health().stuck_encoders, 0) << "0.15 s: shorter than stuck_s";
+    }
+  }
+  EXPECT_EQ(m.health().stuck_encoders, 1);
+  EXPECT_EQ(m.health().encoder_spikes, 1);  // the release: a step to where the joint is
+  // Without the joints' legs: not detected.
+  SensorMonitor no_legs(4);
+  for (int k = 0; k < 3000; ++k) {
+    s.t = 1e-3 * k;
+    s.q(0) = quantised(0.3 * std::sin(2 * M_PI * 1.4 * s.t));
+    no_legs.update(s);
+  }
+  EXPECT_EQ(no_legs.health().stuck_encoders, 0);
+  EXPECT_THROW(SensorMonitor(4, std::vector<int>{0, 0, 1}), InputError);
+  SensorMonitorOptions bad;
+  bad.stuck_s = 0.0;
+  EXPECT_THROW(SensorMonitor(4, std::vector<int>{0, 0, 1, 1}, bad), InputError);
+}
+
+// Flight: n_stance = 0 for >= flight_s, once per episode, with its time; a trot's two-foot
+// stances and a short drop of every contact are not. Slip: the stance feet's mean world velocity
+// v_w_b - legodom_v_w above slip_speed_mps for >= slip_s.
+TEST(MotionMonitor, CountsFlightPhasesAndSlips) {
+  MotionMonitor m;
+  LeggedEstimate e;
+  e.v_w_b = Vec3(0.2, 0.0, 0.0);
+  for (int k = 0; k < 3000; ++k) {
+    e.t = 1e-3 * k;
+    e.n_stance = (k >= 1000 && k < 1500) ? 0 : (k >= 2000 && k < 2050 ? 0 : 2);  // 0.5 s flight, a 50 ms drop
+    // Leg odometry agrees (to 0.05 m/s) except for 0.1 s of a foot sliding at 0.6 m/s, and 10 ms of an impact.
+    e.legodom_v_w = e.v_w_b + Vec3(0.05, 0.0, 0.0);
+    if (k >= 2500 && k < 2600) e.legodom_v_w = e.v_w_b - Vec3(0.6, 0.0, 0.0);
+    if (k >= 2700 && k < 2710) e.legodom_v_w = e.v_w_b - Vec3(0.0, 0.0, 0.8);
+    m.update(e);
+  }
+  EXPECT_EQ(m.health().flight_phases, 1);
+  EXPECT_NEAR(m.health().flight_time_s, 0.499, 1e-9);
+  EXPECT_EQ(m.health().slip_episodes, 1);
+  EXPECT_EQ(m.health().slip_samples, 110);
+  MotionMonitorOptions bad;
+  bad.slip_speed_mps = -1.0;
+  EXPECT_THROW(MotionMonitor{bad}, InputError);
 }
 
 // Samples beyond what any sensor reads are invalid (rejected by every estimator), as are NaNs.

@@ -1,6 +1,8 @@
 #include "proprio/legged/sensor_monitor.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "proprio/core/error.hpp"
 
@@ -13,16 +15,31 @@ void SensorMonitorOptions::validate() const {
     throw InputError(ErrorKind::kBadOption, "sensor_monitor", 0, 0, "max_joint_rate must be > 0 [rad/s]");
   if (!(std::isfinite(warmup_s) && warmup_s >= 0.0))
     throw InputError(ErrorKind::kBadOption, "sensor_monitor", 0, 0, "warmup_s must be >= 0 [s]");
+  if (!(std::isfinite(stuck_s) && stuck_s > 0.0))
+    throw InputError(ErrorKind::kBadOption, "sensor_monitor", 0, 0, "stuck_s must be > 0 [s]");
+  if (!(std::isfinite(stuck_leg_motion_rad) && stuck_leg_motion_rad > 0.0))
+    throw InputError(ErrorKind::kBadOption, "sensor_monitor", 0, 0, "stuck_leg_motion_rad must be > 0 [rad]");
   if (saturation_repeats < 2)
     throw InputError(ErrorKind::kBadOption, "sensor_monitor", 0, 0, "saturation_repeats must be >= 2");
 }
 
 SensorMonitor::SensorMonitor(int num_joints, const SensorMonitorOptions& options)
+    : SensorMonitor(num_joints, std::vector<int>(static_cast<std::size_t>(std::max(num_joints, 0)), -1), options) {}
+
+SensorMonitor::SensorMonitor(int num_joints, std::vector<int> joint_leg, const SensorMonitorOptions& options)
     : options_((options.validate(), options)),
       nj_(num_joints),
       tau_(static_cast<std::size_t>(num_joints)),
       q_prev_(Eigen::VectorXd::Zero(num_joints)),
-      tau_seen_(static_cast<std::size_t>(num_joints), false) {}
+      joint_leg_(std::move(joint_leg)),
+      leg_motion_(static_cast<std::size_t>(num_joints), 0.0),
+      dq_abs_(static_cast<std::size_t>(num_joints), 0.0),
+      stuck_start_(static_cast<std::size_t>(num_joints), 0.0),
+      stuck_reported_(static_cast<std::size_t>(num_joints), false),
+      tau_seen_(static_cast<std::size_t>(num_joints), false) {
+  if (joint_leg_.size() != static_cast<std::size_t>(num_joints))
+    throw InputError(ErrorKind::kBadOption, "sensor_monitor", 0, 0, "joint_leg must have one entry per joint");
+}
 
 bool SensorMonitor::flatRun(Channel& c, double t, bool flat) {
   if (!flat) {
@@ -65,6 +82,26 @@ void SensorMonitor::update(const LeggedSample& s) {
     // A spike: a step in q no actuator makes, over a step that is not a hole in the data.
     if (started_ && dt > 0.0 && s.joints_dt <= 0.05 && std::abs(s.q[j] - q_prev_[j]) > options_.max_joint_rate * std::max(dt, 1e-3))
       ++health_.encoder_spikes;
+  }
+  // Stuck encoder: q_j exactly as at the previous sample, for stuck_s, while the other joints of
+  // its leg moved by stuck_leg_motion_rad (a hole in the joint stream restarts every run).
+  const bool joints_ok = started_ && dt > 0.0 && s.joints_dt <= 0.05;
+  for (int j = 0; j < nj_; ++j) dq_abs_[static_cast<std::size_t>(j)] = joints_ok ? std::abs(s.q[j] - q_prev_[j]) : 0.0;
+  for (int j = 0; j < nj_; ++j) {
+    const auto ju = static_cast<std::size_t>(j);
+    if (joint_leg_[ju] < 0) continue;
+    if (!joints_ok || s.q[j] != q_prev_[j]) {
+      stuck_start_[ju] = s.t;
+      leg_motion_[ju] = 0.0;
+      stuck_reported_[ju] = false;
+      continue;
+    }
+    for (int i = 0; i < nj_; ++i)
+      if (i != j && joint_leg_[static_cast<std::size_t>(i)] == joint_leg_[ju]) leg_motion_[ju] += dq_abs_[static_cast<std::size_t>(i)];
+    if (!stuck_reported_[ju] && s.t - stuck_start_[ju] >= options_.stuck_s && leg_motion_[ju] >= options_.stuck_leg_motion_rad) {
+      stuck_reported_[ju] = true;
+      ++health_.stuck_encoders;
+    }
   }
   q_prev_ = s.q;
   t_prev_ = s.t;

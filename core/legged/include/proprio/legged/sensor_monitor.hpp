@@ -8,8 +8,10 @@
 //    that died or a driver that stopped reporting; a loaded leg never reads exactly 0);
 //  - encoder spike: a joint angle step that would need more than max_joint_rate (a corrupt count;
 //    actuators of legged robots turn at most about 30 rad/s).
-// A stuck encoder (a constant angle) is not detected: a quantised encoder on a still joint reads
-// one value for seconds.
+//  - stuck encoder: a joint angle reading exactly one value for at least stuck_s while the other
+//    joints of its leg together move by at least stuck_leg_motion_rad (sum of |dq| over the run):
+//    a quantised encoder on a still joint reads one value for seconds, but not while its leg
+//    moves. Needs the joints' legs (the constructor's joint_leg); without it, not detected.
 #pragma once
 
 #include <Eigen/Core>
@@ -24,6 +26,8 @@ struct SensorMonitorOptions {
   int saturation_repeats = 3;     ///< samples in a row at an axis' extreme: saturated, >= 2
   double warmup_s = 1.0;          ///< [s] no saturation counted before (the extremes are still forming), >= 0
   double max_joint_rate = 200.0;  ///< [rad/s] a larger q step per second is a spike, > 0
+  double stuck_s = 0.2;           ///< [s] one exact q value this long (its leg moving) is a stuck encoder, > 0
+  double stuck_leg_motion_rad = 0.05;  ///< [rad] the leg's other joints' motion (sum of |dq|) over that run, > 0
   void validate() const;
 };
 
@@ -31,11 +35,14 @@ struct SensorHealth {
   long long imu_saturations = 0;  ///< episodes of a gyro or accelerometer axis clipped
   long long dead_torques = 0;     ///< episodes of a joint torque reading exactly 0
   long long encoder_spikes = 0;   ///< joint angle steps faster than max_joint_rate
+  long long stuck_encoders = 0;   ///< episodes of a joint angle frozen while its leg moves
 };
 
 class SensorMonitor {
  public:
   SensorMonitor(int num_joints, const SensorMonitorOptions& options = {});
+  /// joint_leg[j]: the leg of joint j (-1: none); a stuck encoder is told by its leg's motion.
+  SensorMonitor(int num_joints, std::vector<int> joint_leg, const SensorMonitorOptions& options = {});
   /// One sample (valid ones only: LeggedSample::valid).
   void update(const LeggedSample& s);
   const SensorHealth& health() const { return health_; }
@@ -59,6 +66,11 @@ class SensorMonitor {
   Channel imu_[6];
   std::vector<Channel> tau_;
   Eigen::VectorXd q_prev_;
+  std::vector<int> joint_leg_;
+  std::vector<double> leg_motion_;   ///< per joint: the other joints of its leg, sum of |dq| since its run began [rad]
+  std::vector<double> dq_abs_;       ///< per joint: |dq| of this sample [rad]
+  std::vector<double> stuck_start_;  ///< per joint: [s] when its current exact value began
+  std::vector<bool> stuck_reported_;
   std::vector<bool> tau_seen_;
   SensorHealth health_;
 };
