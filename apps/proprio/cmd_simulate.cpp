@@ -1,6 +1,7 @@
 // proprio simulate [--engine home|mujoco] [--scenario NAME | --terrain rigid|soft|mixed
 //                  --motion trot_in_place|forward_backward|side_to_side|yaw|mixed]
-//                  --duration S --seed N --imu kvh1775|gx5 [--ideal-sensors] --out DIR
+//                  --duration S --seed N --imu kvh1775|gx5 [--ideal-sensors]
+//                  [--event KIND:key=value,...]... [--events FILE] --out DIR
 // proprio simulate --list-scenarios
 //
 // Simulates HyQ trotting (datasets/SIMULATION.md) with the home-made engine or MuJoCo and writes
@@ -12,6 +13,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "proprio/core/error.hpp"
@@ -30,6 +32,8 @@ struct SimulateArgs {
   std::string imu = "kvh1775";
   bool ideal = false;
   bool list = false;
+  std::vector<std::string> events;  ///< --event, the CLI form of sim/events.hpp
+  std::string events_file;          ///< --events, the YAML form
   std::string out;
   CLI::Option* terrain_opt = nullptr;
   CLI::Option* motion_opt = nullptr;
@@ -56,6 +60,8 @@ void runSimulate(const SimulateArgs& a) {
   o.duration_s = a.duration;
   o.seed = a.seed;
   o.sensor_noise = !a.ideal;
+  if (!a.events_file.empty()) o.events = proprio::sim::readEventSpec(a.events_file);
+  for (const std::string& e : a.events) o.events.push_back(proprio::sim::parseEvent(e));
   o.validate();
 
   const bool bar = proprio::cli::progressEnabled();
@@ -111,6 +117,10 @@ PROPRIO_COMMAND({"simulate", "Simulate HyQ trotting (home-made engine or MuJoCo;
                    sub.add_option("--imu", a->imu, "IMU grade: kvh1775 or gx5")->capture_default_str();
                    sub.add_flag("--ideal-sensors", a->ideal, "No sensor noise, quantisation or bias");
                    sub.add_flag("--list-scenarios", a->list, "Print every scenario with its description and exit");
+                   sub.add_option("--event", a->events,
+                                  "A scenario event, repeatable: push:t=S,dv=X,Y,Z[,duration=S] or "
+                                  "slip:t=S,leg=NAME,distance=X,Y[,duration=S] (home engine; SIMULATION.md §13)");
+                   sub.add_option("--events", a->events_file, "A YAML file of scenario events ({events: [...]}, SIMULATION.md §13)");
                    sub.add_option("--out", a->out, "Dataset folder to write");
                    sub.callback([a] { runSimulate(*a); });
                  }});

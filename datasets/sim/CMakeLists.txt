@@ -22,5 +22,6 @@ proprio_library(NAME sim
     src/scenario.cpp
     src/log.cpp
     src/mujoco_engine.cpp
+    src/events.cpp
   DEPS proprio::datasets proprio::core proprio::legged
   PRIVATE_DEPS proprio_mujoco_lib)

@@ -10,3 +10,4 @@ proprio_test(NAME test_terrain_targets SOURCES test_terrain_targets.cpp DEPS pro
   TIMEOUT 900 LABELS slow)
 add_dependencies(test_terrain_targets proprio)
 target_compile_definitions(test_terrain_targets PRIVATE PROPRIO_CLI="$<TARGET_FILE:proprio>")
+proprio_test(NAME test_sim_events SOURCES test_events.cpp DEPS proprio::sim TIMEOUT 300)

@@ -313,6 +313,8 @@ class MujocoSimulator {
   DataPtr d_;
   int imu_acc_adr_ = -1, imu_gyro_adr_ = -1;
   int root_qpos_ = 0, root_dof_ = 0;  // the free joint's addresses
+  int base_body_ = 0;                 // the free joint's body (pushes act on it, §13)
+  std::unique_ptr<EventSchedule> events_;
   std::vector<MjLeg> legs_;
   std::vector<MjTile> tiles_;
   std::vector<mjtNum> qdd_ff_, tau_ff_;  // swing feed-forward: qdd_des per dof, M qdd_des
@@ -407,6 +409,9 @@ MujocoSimulator::MujocoSimulator(const SimOptions& o, std::shared_ptr<const Robo
   allocateLog(res_, model_, n_samples_);
   res_.scenario = scenario_;
   sensors_ = std::make_unique<SensorModel>(sensorSpec(o), model_->numJoints(), o.seed);
+  std::vector<std::string> leg_names;
+  for (const Leg& leg : model_->legs()) leg_names.push_back(leg.name);
+  events_ = std::make_unique<EventSchedule>(o.events, leg_names);
 }
 
 void MujocoSimulator::buildModel() {
@@ -421,6 +426,7 @@ void MujocoSimulator::buildModel() {
   imu_acc_adr_ = m->sensor_adr[id(mjOBJ_SENSOR, "imu_acc")];
   root_qpos_ = m->jnt_qposadr[id(mjOBJ_JOINT, "root")];
   root_dof_ = m->jnt_dofadr[id(mjOBJ_JOINT, "root")];
+  base_body_ = m->jnt_bodyid[id(mjOBJ_JOINT, "root")];
   imu_gyro_adr_ = m->sensor_adr[id(mjOBJ_SENSOR, "imu_gyro")];
   legs_.assign(static_cast<std::size_t>(L_), MjLeg{});
   for (int l = 0; l < L_; ++l) {
@@ -914,6 +920,10 @@ SimResult MujocoSimulator::run(const std::function<void(double)>& progress) {
       if (j == 0) control(t);
       legTorques(t);
       tileForces();
+      // A push (§13): the whole robot's mass times dv over the push, at the base body's centre of
+      // mass (xfrc_applied: world frame, at the body's xipos).
+      const Vec3 F_push = events_->baseForce_w(t, M_);
+      for (int i = 0; i < 3; ++i) d->xfrc_applied[6 * base_body_ + i] = F_push[i];
       mj_step2(m, d);
       checkWarnings(t);
       footForces();

@@ -48,6 +48,10 @@ struct LegState : LegGait {
   Vec3 omega_foot_w = Vec3::Zero();
   Vec3 rolled = Vec3::Zero();
   Vec3 v_roll = Vec3::Zero();  // the centre's rolling rate at this sub-step [m/s]
+  // A slip event (§13): how far the ground under the foot has slid since the foot touched it [m]
+  // and its velocity at this sub-step [m/s].
+  Vec3 slid = Vec3::Zero();
+  Vec3 v_ground = Vec3::Zero();
   LegVector q;  // last IK solution (warm start)
 };
 
@@ -98,6 +102,7 @@ class HomeSimulator {
   std::unique_ptr<MotionPlan> plan_;
   std::unique_ptr<TrotGait> gait_;
   std::unique_ptr<TrunkController> trunk_;
+  std::unique_ptr<EventSchedule> events_;  // §13
   // state
   BaseState base_;
   std::vector<LegState> legs_;
@@ -128,6 +133,11 @@ HomeSimulator::HomeSimulator(const SimOptions& o) : o_(o) {
   ext_ = ImuExtrinsics{mount_->R_b_imu, mount_->p_b_imu};
   g_w_ = Vec3(0, 0, -o.gravity_mps2);
   h_ = kSampleDt / o.substeps;
+  {
+    std::vector<std::string> leg_names;
+    for (const Leg& leg : model_->legs()) leg_names.push_back(leg.name);
+    events_ = std::make_unique<EventSchedule>(o.events, leg_names);
+  }
   n_samples_ = static_cast<std::size_t>(std::llround(o.duration_s / kSampleDt)) + 1;
   buildTrunk();
   ground_ = std::make_unique<HomeGround>(o, scenario_);
@@ -259,7 +269,9 @@ void HomeSimulator::contactDynamics(double t) {
     // A foot sunk by d rolls with the radius of its contact cap's centre (legged::rollingRadius).
     const double sinkage = ground_->surfaceHeight(s.x) - (s.x.z() - r_foot_);
     s.v_roll = legged::legRollingVelocity(s.omega_foot_w, Vec3::UnitZ(), legged::rollingRadius(r_foot_, sinkage));
-    s.F_ground = ground_->force(s.x - s.rolled, s.v - s.v_roll, r_foot_, h_, s.ground, counters_);
+    // A slip event (§13): the contact law sees the foot relative to the sliding ground.
+    s.v_ground = events_->groundVelocity_w(l, t, s.F_ground.z() > 0.0);
+    s.F_ground = ground_->force(s.x - s.rolled - s.slid, s.v - s.v_roll - s.v_ground, r_foot_, h_, s.ground, counters_);
     s.a = (s.F_leg + s.F_ground) / o_.foot_mass_kg + g_w_;
     const Vec3 on_trunk = -s.F_leg;
     F_tr += on_trunk;
@@ -268,6 +280,10 @@ void HomeSimulator::contactDynamics(double t) {
     // (stiff) leg structure (§1).
     u_struct += (R_w_b.transpose() * s.F_ground).z();
   }
+  // A push (§13): the whole robot's mass times dv over the push, at the trunk's centre of mass.
+  const Vec3 F_push = events_->baseForce_w(t, M_ + L_ * o_.foot_mass_kg);
+  F_tr += F_push;
+  tau_o += (R_w_b * c_b_).cross(F_push);
   const Vec3 F_b = R_w_b.transpose() * F_tr;
   const Vec3 tau_b = R_w_b.transpose() * tau_o;
   Vec6 rhs;
@@ -288,10 +304,13 @@ void HomeSimulator::integrate() {
   for (LegState& s : legs_) {
     s.v += h_ * s.a;
     s.x += h_ * s.v;
-    if (s.F_ground.z() > 0.0)
+    if (s.F_ground.z() > 0.0) {
       s.rolled += h_ * s.v_roll;
-    else
+      s.slid += h_ * s.v_ground;
+    } else {
       s.rolled.setZero();
+      s.slid.setZero();
+    }
   }
 }
 
@@ -620,6 +639,12 @@ void SimOptions::validate() const {
   };
   positive(duration_s, "duration_s");
   if (duration_s > 24 * 3600.0) badOption("duration_s must be at most one day");
+  for (const SimEvent& e : events) {
+    if (const std::string p = eventProblem(e); !p.empty()) badOption(std::string(eventKindName(e.kind)) + " event: " + p);
+    if (e.t_s >= duration_s) badOption(std::string(eventKindName(e.kind)) + " event at t = " + std::to_string(e.t_s) + " s starts after the log's end");
+    if (e.kind == EventKind::kSlip && engine == Engine::kMujoco)
+      badOption("slip events are simulated by the home engine only (MuJoCo's ground is one static geometry)");
+  }
   positive(step_frequency_hz, "step_frequency_hz");
   if (step_frequency_hz > 4.0) badOption("step_frequency_hz must be at most 4 Hz");
   if (!(duty_factor > 0.5 && duty_factor < 0.9)) badOption("duty_factor must be in (0.5, 0.9) for a trot");

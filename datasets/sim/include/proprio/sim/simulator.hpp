@@ -25,6 +25,7 @@
 
 #include "proprio/core/so3.hpp"
 #include "proprio/datasets/dataset.hpp"
+#include "proprio/sim/events.hpp"
 #include "proprio/sim/mujoco.hpp"
 #include "proprio/sim/scenario.hpp"
 #include "proprio/sim/sensors.hpp"
@@ -126,6 +127,10 @@ struct SimOptions {
 
   // --- MuJoCo engine ----------------------------------------------------------------------
   MujocoOptions mujoco;
+
+  // --- scenario events (events.hpp, SIMULATION.md §13) ------------------------------------
+  /// Pushes (both engines) and slipping feet (home engine only), in any order; each within the log.
+  std::vector<SimEvent> events;
 
   void validate() const;
 };
