@@ -97,34 +97,6 @@ std::vector<std::string> warningsOf(const nlohmann::json& st) {
 }
 
 
-/// Forwards every estimate to a sink and to the motion monitor (flight, slip) on the way. A
-/// causal estimator's estimate is written right after the update with `sample` (runEstimator):
-/// the monitor checks every stance foot; the batch smoother's come at finish(), without their
-/// samples: the stance feet's mean.
-class MonitoredSink final : public proprio::legged::EstimateSink {
- public:
-  MonitoredSink(proprio::legged::EstimateSink& inner, const proprio::RobotModel& robot, const proprio::Mat3& R_b_imu,
-                const proprio::legged::LeggedSample& sample, bool streaming)
-      : inner_(inner), monitor_(robot, R_b_imu), sample_(sample), streaming_(streaming) {}
-  void begin(const proprio::legged::EstimateLayout& layout) override { inner_.begin(layout); }
-  void write(const proprio::legged::LeggedEstimate& e) override {
-    if (streaming_)
-      monitor_.update(e, sample_);
-    else
-      monitor_.update(e);
-    inner_.write(e);
-  }
-  void writeStance(const proprio::legged::StanceEstimate& s) override { inner_.writeStance(s); }
-  void end() override { inner_.end(); }
-  const proprio::legged::MotionHealth& health() const { return monitor_.health(); }
-
- private:
-  proprio::legged::EstimateSink& inner_;
-  proprio::legged::MotionMonitor monitor_;
-  const proprio::legged::LeggedSample& sample_;
-  bool streaming_;
-};
-
 namespace fs = std::filesystem;
 using nlohmann::json;
 using proprio::ErrorKind;
@@ -382,22 +354,25 @@ class RunCommand {
         for (int i = 0; i < leg.dof; ++i) joint_leg[static_cast<std::size_t>(leg.first_joint + i)] = l;
       }
       proprio::legged::SensorMonitor monitor(head_.robot->numJoints(), std::move(joint_leg));
-      MonitoredSink monitored(*sink, *head_.robot, head_.meta.R_b_imu, sample, !est->outputsAtFinish());
+      // Flight and slip from each accepted sample's causal estimate (the batch smoother streams a
+      // causal window too), checked when the next sample is asked for.
+      proprio::legged::MotionMonitor motion(*head_.robot, head_.meta.R_b_imu);
       std::size_t k = 0;
       const auto next = [&](proprio::legged::LeggedSample& s) {
+        if (k > 0 && est->estimate().t == s.t) motion.update(est->estimate(), s);
         if (!sensors.next(s)) return false;
         if (s.valid(head_.robot->numJoints())) monitor.update(s);
         if (++k % 2048 == 0) bar(sensors.progress());
         return true;
       };
-      proprio::legged::runEstimator(*est, sample, next, monitored);
+      proprio::legged::runEstimator(*est, sample, next, *sink);
       r.stats = proprio::cli::statisticsJson(*est);
       const proprio::legged::SensorHealth& h = monitor.health();
       r.stats["imu_saturations"] = h.imu_saturations;
       r.stats["dead_torques"] = h.dead_torques;
       r.stats["encoder_spikes"] = h.encoder_spikes;
       r.stats["stuck_encoders"] = h.stuck_encoders;
-      const proprio::legged::MotionHealth& mh = monitored.health();
+      const proprio::legged::MotionHealth& mh = motion.health();
       r.stats["flight_phases"] = mh.flight_phases;
       r.stats["flight_time_s"] = mh.flight_time_s;
       r.stats["slip_episodes"] = mh.slip_episodes;

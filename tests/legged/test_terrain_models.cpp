@@ -113,10 +113,11 @@ TEST(SensorMonitor, CountsClippingDeadTorqueAndSpikesNotQuantisedRest) {
   EXPECT_EQ(m.health().encoder_spikes, 2);
 }
 
-// A stuck encoder: one exact angle for >= stuck_s while the other joints of its leg move; a still
-// leg (all its joints quantised at one value) and a joint without a leg are not counted.
+// A stuck encoder: one exact angle for >= stuck_s after the joint was moving, while the other
+// joints of its leg move; a still joint of a moving leg (joint 2, as HyQ's HAA in a trot in place),
+// and a joint without a leg are not counted.
 TEST(SensorMonitor, CountsAStuckEncoderOnlyWhileItsLegMoves) {
-  // Two legs of two joints; leg 1 stands still for the whole run.
+  // Two legs of two joints; joint 2 stands still for the whole run while joint 3 moves.
   SensorMonitor m(4, std::vector<int>{0, 0, 1, 1});
   LeggedSample s(4);
   const double lsb = 7.85e-5;  // an 80000-count encoder [rad]
@@ -127,7 +128,7 @@ TEST(SensorMonitor, CountsAStuckEncoderOnlyWhileItsLegMoves) {
     s.q(0) = quantised(0.3 * std::sin(2 * M_PI * 1.4 * s.t));
     s.q(1) = stuck ? s.q(1) : quantised(-0.6 + 0.4 * std::sin(2 * M_PI * 1.4 * s.t + 1.0));
     s.q(2) = quantised(0.2);
-    s.q(3) = quantised(-0.7);
+    s.q(3) = quantised(-0.7 + 0.3 * std::sin(2 * M_PI * 1.4 * s.t));
     s.tau.setConstant(5.0);
     m.update(s);
     if (k == 1150) {

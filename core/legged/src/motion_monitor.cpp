@@ -25,7 +25,7 @@ MotionMonitor::MotionMonitor(const RobotModel& model, const Mat3& R_b_imu, const
       kin_(std::make_unique<LegKinematicsCache>(model)) {}
 
 void MotionMonitor::update(const LeggedEstimate& e) {
-  step(e, e.n_stance > 0 && (e.v_w_b - e.legodom_v_w).norm() > options_.slip_speed_mps);
+  step(e, e.n_stance > 0 && (e.v_w_b - e.legodom_v_w).head<2>().norm() > options_.slip_speed_mps);
 }
 
 void MotionMonitor::update(const LeggedEstimate& e, const LeggedSample& s) {
@@ -40,7 +40,7 @@ void MotionMonitor::update(const LeggedEstimate& e, const LeggedSample& s) {
     for (int l = 0; l < model_->numLegs(); ++l) {
       if (!e.legs[static_cast<std::size_t>(l)].contact) continue;
       const Vec3 v_w_f = e.v_w_b - e.R_w_b * kin_->baseVelocity(l);
-      if (v_w_f.norm() > options_.slip_speed_mps) sliding = true;
+      if (v_w_f.head<2>().norm() > options_.slip_speed_mps) sliding = true;
     }
   }
   step(e, sliding);

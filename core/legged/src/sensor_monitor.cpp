@@ -17,6 +17,8 @@ void SensorMonitorOptions::validate() const {
     throw InputError(ErrorKind::kBadOption, "sensor_monitor", 0, 0, "warmup_s must be >= 0 [s]");
   if (!(std::isfinite(stuck_s) && stuck_s > 0.0))
     throw InputError(ErrorKind::kBadOption, "sensor_monitor", 0, 0, "stuck_s must be > 0 [s]");
+  if (!(std::isfinite(stuck_own_motion_rad) && stuck_own_motion_rad > 0.0))
+    throw InputError(ErrorKind::kBadOption, "sensor_monitor", 0, 0, "stuck_own_motion_rad must be > 0 [rad]");
   if (!(std::isfinite(stuck_leg_motion_rad) && stuck_leg_motion_rad > 0.0))
     throw InputError(ErrorKind::kBadOption, "sensor_monitor", 0, 0, "stuck_leg_motion_rad must be > 0 [rad]");
   if (saturation_repeats < 2)
@@ -35,6 +37,8 @@ SensorMonitor::SensorMonitor(int num_joints, std::vector<int> joint_leg, const S
       leg_motion_(static_cast<std::size_t>(num_joints), 0.0),
       dq_abs_(static_cast<std::size_t>(num_joints), 0.0),
       stuck_start_(static_cast<std::size_t>(num_joints), 0.0),
+      recent_(static_cast<std::size_t>(num_joints), 0.0),
+      recent_at_start_(static_cast<std::size_t>(num_joints), 0.0),
       stuck_reported_(static_cast<std::size_t>(num_joints), false),
       tau_seen_(static_cast<std::size_t>(num_joints), false) {
   if (joint_leg_.size() != static_cast<std::size_t>(num_joints))
@@ -83,22 +87,31 @@ void SensorMonitor::update(const LeggedSample& s) {
     if (started_ && dt > 0.0 && s.joints_dt <= 0.05 && std::abs(s.q[j] - q_prev_[j]) > options_.max_joint_rate * std::max(dt, 1e-3))
       ++health_.encoder_spikes;
   }
-  // Stuck encoder: q_j exactly as at the previous sample, for stuck_s, while the other joints of
-  // its leg moved by stuck_leg_motion_rad (a hole in the joint stream restarts every run).
+  // Stuck encoder: q_j exactly as at the previous sample, for stuck_s, after the joint was moving
+  // (recent motion at the run's start) while the other joints of its leg moved by
+  // stuck_leg_motion_rad (a hole in the joint stream restarts every run).
   const bool joints_ok = started_ && dt > 0.0 && s.joints_dt <= 0.05;
-  for (int j = 0; j < nj_; ++j) dq_abs_[static_cast<std::size_t>(j)] = joints_ok ? std::abs(s.q[j] - q_prev_[j]) : 0.0;
+  const double decay = joints_ok ? std::exp(-dt / options_.stuck_s) : 0.0;
+  for (int j = 0; j < nj_; ++j) {
+    const auto ju = static_cast<std::size_t>(j);
+    dq_abs_[ju] = joints_ok ? std::abs(s.q[j] - q_prev_[j]) : 0.0;
+  }
   for (int j = 0; j < nj_; ++j) {
     const auto ju = static_cast<std::size_t>(j);
     if (joint_leg_[ju] < 0) continue;
     if (!joints_ok || s.q[j] != q_prev_[j]) {
+      recent_[ju] = decay * recent_[ju] + dq_abs_[ju];
+      recent_at_start_[ju] = recent_[ju];
       stuck_start_[ju] = s.t;
       leg_motion_[ju] = 0.0;
       stuck_reported_[ju] = false;
       continue;
     }
+    recent_[ju] *= decay;
     for (int i = 0; i < nj_; ++i)
       if (i != j && joint_leg_[static_cast<std::size_t>(i)] == joint_leg_[ju]) leg_motion_[ju] += dq_abs_[static_cast<std::size_t>(i)];
-    if (!stuck_reported_[ju] && s.t - stuck_start_[ju] >= options_.stuck_s && leg_motion_[ju] >= options_.stuck_leg_motion_rad) {
+    if (!stuck_reported_[ju] && s.t - stuck_start_[ju] >= options_.stuck_s &&
+        recent_at_start_[ju] >= options_.stuck_own_motion_rad && leg_motion_[ju] >= options_.stuck_leg_motion_rad) {
       stuck_reported_[ju] = true;
       ++health_.stuck_encoders;
     }

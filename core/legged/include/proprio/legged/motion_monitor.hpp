@@ -1,5 +1,8 @@
 // Motion faults told from an estimator's own outputs (LeggedEstimate, one call per estimate, no
-// allocation): what the sensors cannot show one by one but the estimate shows.
+// allocation after construction): what the sensors cannot show one by one but the estimate
+// shows. `proprio run` feeds every accepted sample with its causal estimate (Estimator::estimate(),
+// also the batch smoother's streaming window) and reports flight_phases, flight_time_s,
+// slip_episodes and slip_samples in run.json.
 //  - flight: no leg in contact (n_stance = 0) for at least flight_s: the robot is off the ground
 //    (a hop, a lift) and the leg odometry has nothing to give; one count per episode, and the
 //    time spent [s]. A trot always has a foot down (duty factor > 0.5).
@@ -10,7 +13,8 @@
 //        v_w_f = v_w_b - R_w_b v_b^l,   omega_b = R_b_imu (gyro - gyro_bias)       [m/s]
 //    (update(estimate, sample), per stance leg of the estimate), or without the sample the stance
 //    feet's mean, v_w_b - legodom_v_w (update(estimate): the combined legs' figure, a weaker test:
-//    one of two stance feet sliding at v shows as v / 2). A foot above slip_speed_mps for at least
+//    one of two stance feet sliding at v shows as v / 2). A foot whose horizontal speed (world x, y:
+//    a foot sinking into soft ground moves down, legitimately) is above slip_speed_mps for at least
 //    slip_s is a slip episode; the estimates with a foot above it are counted too. Touchdown
 //    impacts and joint-velocity noise stay below the threshold on a healthy trot
 //    (tests/cli/test_faults asserts no warning on the clean logs).
@@ -26,7 +30,7 @@ namespace proprio::legged {
 
 struct MotionMonitorOptions {
   double flight_s = 0.1;         ///< [s] no contact this long is a flight phase, > 0
-  double slip_speed_mps = 0.25;  ///< [m/s] stance feet's mean world speed above this is a slip, > 0
+  double slip_speed_mps = 0.25;  ///< [m/s] a stance foot's horizontal world speed above this is a slip, > 0
   double slip_s = 0.03;          ///< [s] a slip episode lasts at least this, > 0
   void validate() const;
 };

@@ -8,10 +8,13 @@
 //    that died or a driver that stopped reporting; a loaded leg never reads exactly 0);
 //  - encoder spike: a joint angle step that would need more than max_joint_rate (a corrupt count;
 //    actuators of legged robots turn at most about 30 rad/s).
-//  - stuck encoder: a joint angle reading exactly one value for at least stuck_s while the other
-//    joints of its leg together move by at least stuck_leg_motion_rad (sum of |dq| over the run):
-//    a quantised encoder on a still joint reads one value for seconds, but not while its leg
-//    moves. Needs the joints' legs (the constructor's joint_leg); without it, not detected.
+//  - stuck encoder: a joint angle reading exactly one value for at least stuck_s although the
+//    joint was moving when the run began (its recent motion m_j >= stuck_own_motion_rad, m_j the
+//    sum of |dq_j| with weights exp(-age / stuck_s)) and the other joints of its leg together
+//    move by at least stuck_leg_motion_rad over the run (sum of |dq|): a quantised encoder on a
+//    still joint reads one value for seconds (HyQ's HAA joints in a trot in place: 5 counts over
+//    20 s), a moving joint at a reversal for a few tens of ms. Needs the joints' legs (the
+//    constructor's joint_leg); without it, not detected.
 #pragma once
 
 #include <Eigen/Core>
@@ -28,6 +31,7 @@ struct SensorMonitorOptions {
   double max_joint_rate = 200.0;  ///< [rad/s] a larger q step per second is a spike, > 0
   double stuck_s = 0.2;           ///< [s] one exact q value this long (its leg moving) is a stuck encoder, > 0
   double stuck_leg_motion_rad = 0.05;  ///< [rad] the leg's other joints' motion (sum of |dq|) over that run, > 0
+  double stuck_own_motion_rad = 0.02;  ///< [rad] the joint's own recent motion when the run began, > 0
   void validate() const;
 };
 
@@ -70,6 +74,8 @@ class SensorMonitor {
   std::vector<double> leg_motion_;   ///< per joint: the other joints of its leg, sum of |dq| since its run began [rad]
   std::vector<double> dq_abs_;       ///< per joint: |dq| of this sample [rad]
   std::vector<double> stuck_start_;  ///< per joint: [s] when its current exact value began
+  std::vector<double> recent_;       ///< per joint: sum of |dq| weighted by exp(-age / stuck_s) [rad]
+  std::vector<double> recent_at_start_;  ///< per joint: recent_ when its current run began [rad]
   std::vector<bool> stuck_reported_;
   std::vector<bool> tau_seen_;
   SensorHealth health_;
