@@ -52,7 +52,7 @@ const std::vector<FaultCase>& cases() {
       {"imu_gap_2s", "{kind: imu_gap, t: 10, duration: 2}", 12.0, "time_gaps"},
       {"joint_gap_0.5s", "{kind: joint_gap, t: 10, duration: 0.5}", 10.5, "joint_gap_samples"},
       {"clock_jump_1s", "{kind: clock_jump, t: 10, jump: 1}", 11.0, "time_gaps"},
-      {"stuck_encoder_1s", "{kind: stuck_encoder, t: 10, duration: 1, joint: lf_kfe_joint}", 11.0, nullptr},
+      {"stuck_encoder_1s", "{kind: stuck_encoder, t: 10, duration: 1, joint: lf_kfe_joint}", 11.0, "stuck_encoders"},
       {"encoder_spike", "{kind: encoder_spike, t: 10, joint: lf_kfe_joint, value: 0.5}", 10.0, "encoder_spikes"},
       {"dead_torque_1s", "{kind: dead_torque, t: 10, duration: 1, joint: all}", 11.0, "dead_torques"},
       // The trot in place turns at about 1e-3 rad/s: a range of 5e-4 rad/s clips most readings.
@@ -192,6 +192,100 @@ TEST_P(Faults, EveryEstimatorSurvivesEveryFaultAndRecovers) {
       // The z error the fault added: across the same window, against the run without it.
       const Errors c = whole_log ? c0 : errorsOf(*clean.groundtruth, base / "clean" / e / "trajectory.csv", kFaultT, fc.end_s);
       std::printf(" %s %+.0f |", v_ok && t_ok ? "ok" : "NOT", 1e3 * (r.dz_fault - c.dz_fault));
+    }
+    std::printf("\n");
+  }
+  fs::remove_all(base);
+}
+
+// Physical events (sim/events.hpp, SIMULATION.md §12), simulated with their ground truth: a push
+// (both engines) and a slipping foot (home engine), at 10 s of a 20 s trot in place. Same checks
+// as the sensor faults: every estimator's run succeeds (every output finite), the slip is counted
+// (slip_episodes) and warned about, and velocity and tilt RMS over [end + 4, end + 5] s are
+// within twice their level over the 5 s before (plus the same floors). Printed per cell: ok/NOT
+// and the velocity RMS after over before.
+struct EventCase {
+  std::string name;
+  std::string home, mujoco;  // `proprio simulate --event` spec per engine ("": not on that engine)
+  double end_s;              // end of the event [s from the start] (slip: its touchdown is within a gait cycle)
+  const char* counted_home;  // the run.json statistic that must be > 0 (nullptr: none)
+  const char* counted_mujoco;
+};
+
+// Magnitudes: what each engine's trot controller takes back. The home engine takes 0.5 m/s along
+// x; 0.5 m/s sideways takes its point feet beyond the legs' reach (joint-limit samples, joint
+// readings out of range), 0.3 m/s does not. MuJoCo's HyQ on foam sways sideways for about 7 s
+// after 0.3 m/s (0.17 m peak to peak) and falls 9 s after 0.5 m/s; 0.2 m/s sways 0.05 m.
+// A hop (1 m/s up over 50 ms) lifts every foot off the home engine's rigid ground for about
+// 0.15 s (the stance legs push their feet down, a longer flight is not reached); on MuJoCo's
+// foam the feet stay in contact (the foam follows them up): no flight there, the vertical push alone.
+const std::vector<EventCase>& eventCases() {
+  static const std::vector<EventCase> c = {
+      {"push_x", "push:t=10,dv=0.5,0,0", "push:t=10,dv=0.2,0,0", 10.02, nullptr, nullptr},
+      {"push_y", "push:t=10,dv=0,0.3,0", "push:t=10,dv=0,0.2,0", 10.02, nullptr, nullptr},
+      {"hop", "push:t=10,dv=0,0,1,duration=0.05", "push:t=10,dv=0,0,1,duration=0.05", 10.2, "flight_phases", nullptr},
+      {"slip_LF_0.1m", "slip:t=10,leg=LF,distance=0.1,0,duration=0.25", "", 11.0, "slip_episodes", nullptr},
+  };
+  return c;
+}
+
+/// Not met today, printed NOT and asserted not met: after a push on MuJoCo's foam the robot sways
+/// sideways for seconds, and the plain filter's attitude (the accelerometer as the gravity
+/// direction, eq. 5-6) takes the sway's acceleration for tilt and its bias estimate runs to
+/// 0.02 rad/s: tilt RMS 0.44 / 0.46 deg over [14, 15] s against 0.16 before (filter and
+/// filter_terrain share the attitude). The smoothers are not affected. The filter's existing
+/// option nlo.remove_legodom_acceleration: true (off by default) takes it to 0.17 deg.
+bool knownUnmetEvent(const std::string& key) {
+  static const std::vector<std::string> list = {"mujoco_soft/push_x/filter", "mujoco_soft/push_x/filter_terrain",
+                                                "mujoco_soft/push_y/filter", "mujoco_soft/push_y/filter_terrain"};
+  return std::find(list.begin(), list.end(), key) != list.end();
+}
+
+TEST_P(Faults, EveryEstimatorSurvivesEveryPhysicalEventAndRecovers) {
+  const LogCase& lc = GetParam();
+  const fs::path base = fs::temp_directory_path() /
+                        ("proprio_events_" + lc.engine + "_" + lc.terrain + "_" + std::to_string(::getpid()));
+  fs::remove_all(base);
+  fs::create_directories(base);
+  std::printf("\n%s engine, %s ground, trotting in place, physical events:\n| event | %s |\n|---|", lc.engine.c_str(),
+              lc.terrain.c_str(), "filter | filter_terrain | smoother | smoother_terrain | batch | batch_terrain");
+  for (std::size_t i = 0; i < kEstimators.size(); ++i) std::printf("---|");
+  std::printf("\n");
+  for (const EventCase& ec : eventCases()) {
+    const bool home = lc.engine == "home";
+    const std::string& spec = home ? ec.home : ec.mujoco;
+    const char* counted = home ? ec.counted_home : ec.counted_mujoco;
+    if (spec.empty()) continue;
+    const fs::path dir = base / ec.name;
+    int code = 0;
+    std::string out = runCommand(kCli + " simulate --engine " + lc.engine + " --terrain " + lc.terrain +
+                                     " --duration 20 --seed 3 --event " + spec + " --out " + (dir / "data").string(),
+                                 code);
+    ASSERT_EQ(code, 0) << ec.name << ": " << out;
+    out = runCommand(kCli + " run --dataset " + (dir / "data").string() + " --estimator all --out " + (dir / "run").string(),
+                     code);
+    ASSERT_EQ(code, 0) << ec.name << ": every output finite (the writers refuse non-finite values): " << out;
+    std::ifstream rj(dir / "run" / "run.json");
+    const nlohmann::json run = nlohmann::json::parse(rj);
+    const proprio::data::Dataset data = proprio::data::readDataset(dir / "data");
+    std::printf("| %s `%s` |", ec.name.c_str(), spec.c_str());
+    for (const std::string& e : kEstimators) {
+      const nlohmann::json& entry = run["estimators"][e];
+      if (counted != nullptr) {
+        EXPECT_GT(entry["stats"].value(counted, 0.0), 0.0) << ec.name << " / " << e << ": " << counted;
+        EXPECT_FALSE(entry["warnings"].empty()) << ec.name << " / " << e << ": a warning in run.json";
+      }
+      const Errors r = errorsOf(*data.groundtruth, dir / "run" / e / "trajectory.csv", kFaultT, ec.end_s);
+      const bool v_ok = r.v_post <= 2.0 * r.v_pre + 0.02;
+      const bool t_ok = r.tilt_post <= 2.0 * r.tilt_pre + 0.05;
+      const std::string key = lc.engine + "_" + lc.terrain + "/" + ec.name + "/" + e;
+      if (knownUnmetEvent(key)) {
+        EXPECT_FALSE(v_ok && t_ok) << key << " is listed as not met but is met now";
+      } else {
+        EXPECT_TRUE(v_ok) << key << ": velocity RMS " << r.v_post << " m/s after, " << r.v_pre << " before";
+        EXPECT_TRUE(t_ok) << key << ": tilt RMS " << r.tilt_post << " deg after, " << r.tilt_pre << " before";
+      }
+      std::printf(" %s %.1fx |", v_ok && t_ok ? "ok" : "NOT", r.v_post / r.v_pre);
     }
     std::printf("\n");
   }
