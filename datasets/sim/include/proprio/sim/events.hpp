@@ -11,7 +11,8 @@
 //    touchdown at or after t; the foot, held by friction, goes with it. Home engine: the
 //    tangential stick anchors of the foot move at v_g and the contact law sees the foot's
 //    velocity relative to the moving ground. Not in MuJoCo (its ground is one static geometry).
-// A flight phase (no foot loaded) is not simulated: the trot controller has no hop.
+// A flight phase (no foot loaded): the trot controller has no hop; an upward push (a hop,
+// SIMULATION.md §13) takes every foot off the home engine's rigid ground for about 0.15 s.
 //
 // CLI form (`proprio simulate --event SPEC`, repeatable): KIND:key=value,... with vectors as
 // comma-separated numbers: push:t=10,dv=0.5,0,0[,duration=0.02]
