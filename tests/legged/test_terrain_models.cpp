@@ -161,10 +161,12 @@ TEST(MotionMonitor, CountsFlightPhasesAndSlips) {
   for (int k = 0; k < 3000; ++k) {
     e.t = 1e-3 * k;
     e.n_stance = (k >= 1000 && k < 1500) ? 0 : (k >= 2000 && k < 2050 ? 0 : 2);  // 0.5 s flight, a 50 ms drop
-    // Leg odometry agrees (to 0.05 m/s) except for 0.1 s of a foot sliding at 0.6 m/s, and 10 ms of an impact.
+    // Leg odometry agrees (to 0.05 m/s) except for 0.1 s of a foot sliding at 0.6 m/s, 10 ms of a
+    // sideways impact and 0.2 s of the feet sinking at 0.8 m/s (vertical: no slip).
     e.legodom_v_w = e.v_w_b + Vec3(0.05, 0.0, 0.0);
     if (k >= 2500 && k < 2600) e.legodom_v_w = e.v_w_b - Vec3(0.6, 0.0, 0.0);
-    if (k >= 2700 && k < 2710) e.legodom_v_w = e.v_w_b - Vec3(0.0, 0.0, 0.8);
+    if (k >= 2700 && k < 2710) e.legodom_v_w = e.v_w_b - Vec3(0.0, 0.8, 0.0);
+    if (k >= 2750 && k < 2950) e.legodom_v_w = e.v_w_b - Vec3(0.0, 0.0, 0.8);
     m.update(e);
   }
   EXPECT_EQ(m.health().flight_phases, 1);
