@@ -31,7 +31,7 @@ namespace proprio::legged {
 struct MotionMonitorOptions {
   double flight_s = 0.1;         ///< [s] no contact this long is a flight phase, > 0
   double slip_speed_mps = 0.25;  ///< [m/s] a stance foot's horizontal world speed above this is a slip, > 0
-  double slip_s = 0.03;          ///< [s] a slip episode lasts at least this, > 0
+  double slip_s = 0.06;          ///< [s] a slip episode lasts at least this, > 0 (the plain filter on MuJoCo walks: 30 ms episodes of its own velocity error)
   void validate() const;
 };
 
