@@ -6,6 +6,8 @@
 #   ./proprio.sh bench    build and run the benchmarks (speed targets)
 #   ./proprio.sh sweep    every scenario of both engines x every estimator: one table (300 s logs;
 #                         about an hour; PROPRIO_SWEEP_DURATION shortens them; apps/scenario_sweep.sh)
+#   ./proprio.sh study [SPEC]  a `proprio sweep` study (default: the contact-threshold trade-off,
+#                         apps/sweep/studies/threshold.yaml) into out/study/<name>/ (docs/sweep.md)
 #   ./proprio.sh seed-sweep  accuracy of every estimator over seeds, trot in place (300 s logs; minutes)
 #   ./proprio.sh memory   peak memory and time of `proprio run` on 60 s .. 1 h logs (minutes; ~4 GB of data)
 #   ./proprio.sh tsan     ThreadSanitizer build in build-tsan/, then the tests of the threaded parts
@@ -29,7 +31,8 @@ PACKAGES=(g++ cmake ninja-build pkg-config
   libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev liblz4-dev libbz2-dev
   python3 python3-numpy python3-matplotlib python3-nbformat python3-nbconvert
   python3-rosbag python3-genpy python3-std-msgs python3-sensor-msgs python3-geometry-msgs python3-nav-msgs
-  clang-14 libfuzzer-14-dev)
+  clang-14 libfuzzer-14-dev
+  slurm-wlm munge)
 
 log() { printf '[proprio] %s\n' "$*" >&2; }
 
@@ -188,8 +191,14 @@ case "$cmd" in
     build
     shift
     exec "$here/apps/seed_sweep.sh" "$BUILD_DIR" "$@" ;;
+  study)
+    build
+    shift
+    spec="${1:-$here/apps/sweep/studies/threshold.yaml}"
+    [ $# -gt 0 ] && shift
+    exec "$BUILD_DIR/apps/proprio" sweep --spec "$spec" --out "${PROPRIO_STUDY_OUT:-$here/out/study/$(basename "$spec" .yaml)}" "$@" ;;
   help|-h|--help)
-    sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//' ;;
+    sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//' ;;
   *)
     [ -x "$BUILD_DIR/apps/proprio" ] || build
     cli "$@" ;;

@@ -1,7 +1,10 @@
+# The sweep library (studies at scale), under the CLI.
+add_subdirectory(sweep)
+
 # The proprio command-line tool: one file per subcommand, all on top of the libraries.
 file(GLOB proprio_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/proprio/*.cpp)
 add_executable(proprio ${proprio_cli_sources})
-target_link_libraries(proprio PRIVATE proprio::core proprio::datasets CLI11::CLI11 nlohmann_json::nlohmann_json proprio_build_flags)
+target_link_libraries(proprio PRIVATE proprio::core proprio::datasets proprio::sweep CLI11::CLI11 nlohmann_json::nlohmann_json proprio_build_flags)
 foreach(lib filter factors smoother sim eval bag)
   if(TARGET proprio::${lib})
     target_link_libraries(proprio PRIVATE proprio::${lib})
