@@ -43,6 +43,7 @@ def save_atomic(fig, path):
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=110)
+        os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
@@ -51,7 +52,8 @@ def save_atomic(fig, path):
 
 
 def safe(name):
-    return "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
+    """A file-name form of a key: "*.contact.epsilon_fraction" -> "all_contact_epsilon_fraction"."""
+    return "".join(c if c.isalnum() or c in "-_" else "_" for c in name.replace("*", "all"))
 
 
 def pareto_front(points):

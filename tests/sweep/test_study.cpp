@@ -1,10 +1,14 @@
 // proprio::sweep and `proprio sweep` (docs/sweep.md): the FNV-1a hashes, the spec's validation
 // with file:line:column, and the local backend end to end on short simulated logs: every row of
 // the table equals a single `proprio run`, a rerun runs nothing, a deleted run folder is the only
-// run redone, an extended grid runs only the new values, a failed run is reported without
+// run redone, an extended grid runs only the new values, a sweep killed midway resumes with the
+// missing runs only, a failed run is reported without
 // stopping the others, spec errors exit 2 and write nothing; the slurm backend's dry run writes
 // a batch script whose tasks, run by hand, complete the study.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -14,6 +18,7 @@
 #include <regex>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "proprio/core/error.hpp"
@@ -387,6 +392,46 @@ TEST_F(SweepCli, AFailedRunIsReportedAndDoesNotStopTheOthers) {
   out = sweep(spec, study, "--jobs 2 --no-figures", code);
   EXPECT_EQ(code, 1) << out;
   EXPECT_NE(out.find("2 complete before, executed 2 (0 ok, 2 failed)"), std::string::npos) << out;
+}
+
+TEST_F(SweepCli, AKilledSweepResumesWithOnlyTheMissingRuns) {
+  const fs::path log = simulate("log", "rigid", 3, 6);
+  const fs::path spec = tmp_.write("study.yaml", "datasets:\n  - {name: a, path: " + log.string() +
+                                                     "}\nestimators: [filter]\ngrid: {filter.contact.epsilon_fraction: [0.3, 0.4, 0.5, 0.6]}\n"
+                                                     "metrics: {ate: overall.ate_m}\n");
+  const fs::path study = tmp_.path() / "study";
+  const std::string cmd = std::string(PROPRIO_CLI) + " sweep --jobs 1 --no-figures --spec " + spec.string() + " --out " + study.string();
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::execl("/bin/sh", "sh", "-c", ("exec " + cmd + " > /dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  // SIGKILL as soon as the first run is complete.
+  const auto runs = [&] {
+    std::error_code ec;
+    std::size_t n = 0;
+    for (auto it = fs::directory_iterator(study / "runs", ec); !ec && it != fs::directory_iterator(); it.increment(ec)) ++n;
+    return n;
+  };
+  for (int i = 0; i < 3000 && runs() == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the orphaned `proprio run` ends
+  const std::size_t complete = runs();
+  ASSERT_GE(complete, 1u);
+  int code = -1;
+  const std::string out = sweep(spec, study, "--no-figures", code);
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_EQ(countAfter(out, "executed"), static_cast<long>(4 - complete)) << out;
+  EXPECT_EQ(runs(), 4u);
+  for (const auto& r : readCsv(study / "table.csv")) EXPECT_EQ(r.at("status"), "ok");
+  // What the killed sweep was making is gone.
+  std::size_t staged = 0;
+  for (const auto& host : fs::directory_iterator(study / "staging"))
+    for ([[maybe_unused]] const auto& e : fs::directory_iterator(host.path())) ++staged;
+  EXPECT_EQ(staged, 0u);
 }
 
 TEST_F(SweepCli, SpecErrorsExit2WithFileLineColumnAndWriteNothing) {
