@@ -130,11 +130,14 @@ class SlurmCluster {
     ::gethostname(host, sizeof host - 1);
     const std::string h = host;
     const unsigned cpus = std::max(1u, std::thread::hardware_concurrency());
+    const int ctld_port = freePort();
+    int d_port = freePort();
+    while (d_port == ctld_port) d_port = freePort();
     std::ofstream conf(dir_ / "slurm.conf");
     conf << "ClusterName=proprio-test\n"
          << "SlurmctldHost=" << h << "(127.0.0.1)\n"
          << "SlurmUser=root\nSlurmdUser=root\n"
-         << "SlurmctldPort=" << freePort() << "\nSlurmdPort=" << freePort() << "\n"
+         << "SlurmctldPort=" << ctld_port << "\nSlurmdPort=" << d_port << "\n"
          << "AuthType=auth/munge\nCredType=cred/munge\nAuthInfo=socket=" << sock << "\n"
          << "StateSaveLocation=" << (dir_ / "state").string() << "\nSlurmdSpoolDir=" << (dir_ / "spool").string() << "\n"
          << "SlurmctldPidFile=" << (dir_ / "run" / "slurmctld.pid").string() << "\n"

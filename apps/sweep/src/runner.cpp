@@ -368,6 +368,8 @@ std::vector<std::string> taskChunk(const fs::path& list, std::size_t index, std:
 
 ExecutionReport runSlurm(const fs::path& exe, const fs::path& study, const std::vector<std::string>& hashes,
                          const SlurmOptions& o, fs::path* script_out) {
+  if (!(o.poll_s > 0.0)) throw InputError(ErrorKind::kBadOption, "SlurmOptions", 0, 0, "poll_s must be > 0 [s]");
+  if (o.chunk == 0) throw InputError(ErrorKind::kBadOption, "SlurmOptions", 0, 0, "chunk must be >= 1 run per array task");
   const auto t0 = Clock::now();
   ExecutionReport r;
   if (hashes.empty()) return r;
