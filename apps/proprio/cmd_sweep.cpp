@@ -161,10 +161,13 @@ void runSweep(const SweepArgs& a) {
   }
 
   std::printf("proprio sweep: study '%s': %zu rows (%zu datasets x %zu configurations x %zu estimators), %zu distinct runs: "
-              "%zu complete before, executed %zu (%zu ok, %zu failed)\n",
+              "%zu complete before, ",
               spec.name.c_str(), plan.size(), spec.datasets.size(), spec.configurations.size(), spec.estimators.size(),
-              distinct.size(), distinct.size() - pending.size(), report.executed, report.executed - report.failed,
-              report.failed);
+              distinct.size(), distinct.size() - pending.size());
+  if (a.backend == "slurm" && (a.dry_run || a.no_wait))
+    std::printf("%s %zu (not run yet)\n", a.dry_run ? "scripted" : "submitted", pending.size());
+  else
+    std::printf("executed %zu (%zu ok, %zu failed)\n", report.executed, report.executed - report.failed, report.failed);
   if (a.backend == "slurm" && a.dry_run)
     std::printf("  dry run: wrote %s (submit it with: sbatch %s)\n", script.c_str(), script.c_str());
   else if (a.backend == "slurm" && a.no_wait && !pending.empty())
@@ -210,7 +213,8 @@ PROPRIO_COMMAND({"sweep", "Run a study: datasets x option overrides x estimators
                    sub.add_option("--chunk", a->chunk, "Slurm: runs per array task")->capture_default_str();
                    sub.add_flag("--dry-run", a->dry_run, "Slurm: write the batch script, do not submit it");
                    sub.add_flag("--no-wait", a->no_wait, "Slurm: submit and return (run again later for the table)");
-                   sub.add_option("--sbatch-arg", a->sbatch_args, "Slurm: an extra #SBATCH line, e.g. --partition=cpu (repeatable)");
+                   sub.add_option("--sbatch-arg", a->sbatch_args, "Slurm: an extra #SBATCH line, e.g. --sbatch-arg=--partition=cpu (repeatable)")
+                       ->expected(1);
                    sub.add_flag("--no-figures", a->no_figures, "Do not draw the figures");
                    sub.callback([a] { runSweep(*a); });
                  }});

@@ -473,6 +473,7 @@ TEST_F(SweepCli, SlurmDryRunWritesAnArrayScriptWhoseTasksCompleteTheStudy) {
   ASSERT_EQ(code, 0) << out;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(out, m, std::regex("dry run: wrote (\\S+\\.sbatch)"))) << out;
+  EXPECT_NE(out.find("0 complete before, scripted 3 (not run yet)"), std::string::npos) << out;
   const fs::path script = m[1].str();
   const std::string text = slurp(script);
   EXPECT_NE(text.find("#SBATCH --array=0-1\n"), std::string::npos) << text;  // 3 runs, 2 per task
