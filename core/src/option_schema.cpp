@@ -39,6 +39,11 @@ void readField(const OptionEntry& e, const YAML::Node& v, const std::string& fil
     double x[3];
     yaml::asVec3(v, file, what, x);
     **vec = Vec3(x[0], x[1], x[2]);
+  } else if (auto* list = std::get_if<std::vector<double>*>(&e.target)) {
+    if (!v.IsSequence()) throw yaml::errorAt(v, file, ErrorKind::kBadValue, "'" + what + "': expected a list of numbers");
+    std::vector<double> x;
+    for (std::size_t k = 0; k < v.size(); ++k) x.push_back(yaml::asFiniteDouble(v[k], file, what));
+    **list = std::move(x);
   } else if (auto* str = std::get_if<std::string*>(&e.target)) {
     **str = yaml::as<std::string>(v, file, what, "a string");
   } else if (auto* c = std::get_if<NamedChoice>(&e.target)) {
@@ -54,6 +59,11 @@ std::string valueText(const OptionEntry& e) {
   if (auto* b = std::get_if<bool*>(&e.target)) return **b ? "true" : "false";
   if (auto* vec = std::get_if<Vec3*>(&e.target))
     return "[" + number((**vec).x()) + ", " + number((**vec).y()) + ", " + number((**vec).z()) + "]";
+  if (auto* list = std::get_if<std::vector<double>*>(&e.target)) {
+    std::string out = "[";
+    for (std::size_t i = 0; i < (**list).size(); ++i) out += (i ? ", " : "") + number((**list)[i]);
+    return out + "]";
+  }
   if (auto* s = std::get_if<std::string*>(&e.target)) return **s;
   if (auto* c = std::get_if<NamedChoice>(&e.target)) return c->get();
   return "";

@@ -113,7 +113,7 @@ void ProprioFilter::legStage(const legged::LeggedSample& in) {
   base.omega_b = omega_b_;
   base.domega_b = imu_.angularAcceleration();
   base.f_b = f_b_;
-  contact_.update(in.t, in.q, in.qd, in.tau, base, g_b, &kin_);
+  contact_.update(in, base, g_b, &kin_);
   for (int i = 0; i < model_->numLegs(); ++i) stance_[static_cast<std::size_t>(i)] = contact_.leg(i).alpha;
   legodom_.update(in.q, in.qd, omega_b_, stance_.get(), &kin_);
 }

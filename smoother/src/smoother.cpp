@@ -218,7 +218,7 @@ void FactorGraphSmoother::contactStage(const legged::LeggedSample& in, const Nav
   base.omega_b = omega_b;
   base.domega_b = imu_.angularAcceleration();
   base.f_b = imu_.specificForce(in.acc - est.b_a, omega_b);
-  contact_.update(in.t, in.q, in.qd, in.tau, base, g_b, &kin_);
+  contact_.update(in, base, g_b, &kin_);
   if (options_.rolling_feet)
     kin_.updateBaseVelocities(in.qd, omega_b, Vec3(-g_b.normalized()));
   else
@@ -592,7 +592,7 @@ void FactorGraphSmoother::terrainStage(const legged::LeggedSample& in, const Nav
     const legged::StanceState& ts = tracker_.leg(l);
     still_[lu] = 0.0;  // no stance (or no law yet): the velocity sample is not used
     // Vertical GRF in the world with the estimated attitude.
-    const double force_z = (est.R_w_b * kin_.groundReactionForce(l)).z();
+    const double force_z = (est.R_w_b * contact_.leg(l).F_b_foot).z();
     // A stance that ends closes before one that opens at the same sample (after a hole in the data).
     if (ts.liftoff) {
       if (Stance* ended = findStance(ts.ended_id); ended != nullptr) ended->open = false;

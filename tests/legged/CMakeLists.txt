@@ -2,6 +2,7 @@
 proprio_test(NAME test_legged
   SOURCES
     test_contact.cpp
+    test_contact_sources.cpp
     test_leg_odometry.cpp
     test_imu_front_end.cpp
     test_compliance.cpp

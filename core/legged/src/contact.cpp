@@ -1,5 +1,6 @@
 #include "proprio/legged/contact.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -13,7 +14,23 @@ void require(bool ok, const std::string& message) {
 }
 }  // namespace
 
+const char* toString(ContactSource source) {
+  switch (source) {
+    case ContactSource::kTorque: return "torque";
+    case ContactSource::kFootForce: return "foot_force";
+    case ContactSource::kGiven: return "given";
+  }
+  return "?";
+}
+
 void ContactOptions::validate() const {
+  require(!foot.scale.empty() && !foot.offset.empty(), "foot_force.scale and foot_force.offset need at least one value");
+  for (const double v : foot.scale) require(std::isfinite(v) && v > 0.0, "foot_force.scale must be finite numbers > 0 [N per sensor unit]");
+  for (const double v : foot.offset) require(std::isfinite(v), "foot_force.offset must be finite numbers [sensor units]");
+  require(std::isfinite(foot.on_fraction) && foot.on_fraction > 0.0, "foot_force.on_fraction must be a finite number > 0");
+  require(std::isfinite(foot.off_fraction) && foot.off_fraction >= 0.0, "foot_force.off_fraction must be a finite number >= 0");
+  require(std::isfinite(foot.on_n) && foot.on_n >= 0.0, "foot_force.on_n must be >= 0 [N] (0 = use on_fraction)");
+  require(std::isfinite(foot.off_n) && foot.off_n >= 0.0, "foot_force.off_n must be >= 0 [N] (0 = use off_fraction)");
   require(std::isfinite(epsilon_fraction) && epsilon_fraction > 0.0,
           "epsilon_fraction must be a finite number > 0 (fraction of the static load per leg)");
   require(std::isfinite(epsilon_n) && epsilon_n >= 0.0, "epsilon_n must be >= 0 [N] (0 = use epsilon_fraction)");
@@ -35,7 +52,26 @@ ContactDetector::ContactDetector(const RobotModel& model, const ContactOptions& 
   require(epsilon_ > 0.0, "the contact threshold must be > 0 N");
   require(options_.hysteresis_n < 2.0 * epsilon_, "hysteresis_n must be < 2 epsilon (" +
                                                       std::to_string(2.0 * epsilon_) + " N)");
-  legs_.resize(static_cast<std::size_t>(model.numLegs()));
+  const int nl = model.numLegs();
+  const double load = model.totalMass() * g / static_cast<double>(nl);
+  weight_n_ = model.totalMass() * g;
+  foot_on_ = options_.foot.on_n > 0.0 ? options_.foot.on_n : options_.foot.on_fraction * load;
+  foot_off_ = options_.foot.off_n > 0.0 ? options_.foot.off_n : options_.foot.off_fraction * load;
+  const auto perLeg = [&](const std::vector<double>& v, const char* key) {
+    require(v.size() == 1 || v.size() == static_cast<std::size_t>(nl),
+            std::string("foot_force.") + key + " needs one value or one per leg (" + std::to_string(nl) + ")");
+    std::vector<double> out(static_cast<std::size_t>(nl));
+    for (std::size_t l = 0; l < out.size(); ++l) out[l] = v.size() == 1 ? v[0] : v[l];
+    return out;
+  };
+  scale_ = perLeg(options_.foot.scale, "scale");
+  offset_ = perLeg(options_.foot.offset, "offset");
+  if (options_.source == ContactSource::kFootForce) {
+    require(foot_on_ > foot_off_, "foot_force: the on threshold (" + std::to_string(foot_on_) +
+                                       " N) must be above the off threshold (" + std::to_string(foot_off_) + " N)");
+    epsilon_ = 0.5 * (foot_on_ + foot_off_);
+  }
+  legs_.resize(static_cast<std::size_t>(nl));
   t_switch_.assign(legs_.size(), 0.0);
   qd_prev_ = Eigen::VectorXd::Zero(model.numJoints());
   qdd_ = Eigen::VectorXd::Zero(model.numJoints());
@@ -92,6 +128,56 @@ void ContactDetector::update(double t, const LegVectorRef& q, const LegVectorRef
     c.force_norm = c.F_b_foot.norm();
     // Eq. (4), with optional hysteresis (on/off thresholds) and dwell time.
     bool want = c.alpha ? (c.force_norm > off) : (c.force_norm > on);
+    if (!started_) {
+      want = c.force_norm > epsilon_;
+      t_switch_[k] = t;
+    } else if (want != c.alpha && options_.min_dwell_s > 0.0 && t - t_switch_[k] < options_.min_dwell_s) {
+      want = c.alpha;
+    }
+    if (want != c.alpha) t_switch_[k] = t;
+    c.alpha = want;
+  }
+  started_ = true;
+}
+
+double ContactDetector::calibratedForce(int leg, double raw) const {
+  const auto k = static_cast<std::size_t>(leg);
+  return std::max(0.0, scale_[k] * (raw - offset_[k]));
+}
+
+void ContactDetector::update(const LeggedSample& in, const BaseMotion& base, const Vec3& g_b, LegKinematicsCache* kin) {
+  switch (options_.source) {
+    case ContactSource::kTorque: update(in.t, in.q, in.qd, in.tau, base, g_b, kin); return;
+    case ContactSource::kFootForce: updateFromFeet(in.t, in.foot_force, g_b); return;
+    case ContactSource::kGiven: updateFromFeet(in.t, in.foot_contact, g_b); return;
+  }
+}
+
+void ContactDetector::updateFromFeet(double t, const Eigen::VectorXd& feet, const Vec3& g_b) {
+  const int nl = model_->numLegs();
+  const bool have = feet.size() == nl;
+  const double gn = g_b.norm();
+  const Vec3 n_b = gn > 0.0 ? Vec3(-g_b / gn) : Vec3::UnitZ();  // the estimated vertical (up) in b
+  if (options_.source == ContactSource::kGiven) {
+    int n_stance = 0;
+    for (int i = 0; i < nl; ++i) n_stance += have && feet[i] >= 0.5 ? 1 : 0;
+    const double share = n_stance > 0 ? weight_n_ / n_stance : 0.0;
+    for (int i = 0; i < nl; ++i) {
+      LegContact& c = legs_[static_cast<std::size_t>(i)];
+      c.alpha = have && feet[i] >= 0.5;
+      c.force_norm = c.alpha ? share : 0.0;
+      c.F_b_foot = c.force_norm * n_b;
+    }
+    started_ = true;
+    return;
+  }
+  for (int i = 0; i < nl; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    LegContact& c = legs_[k];
+    c.force_norm = have ? calibratedForce(i, feet[i]) : 0.0;
+    c.F_b_foot = c.force_norm * n_b;
+    // Hysteresis: on above F_on, off at or below F_off; the first sample against their centre.
+    bool want = c.alpha ? (c.force_norm > foot_off_) : (c.force_norm > foot_on_);
     if (!started_) {
       want = c.force_norm > epsilon_;
       t_switch_[k] = t;

@@ -11,7 +11,18 @@ std::vector<config::OptionEntry> imuFrontEndSchema(ImuFrontEndOptions& o) {
 }
 
 std::vector<config::OptionEntry> contactSchema(ContactOptions& o) {
-  return {field("epsilon_fraction", &o.epsilon_fraction,
+  return {config::choice("source", &o.source,
+                         {{"torque", ContactSource::kTorque}, {"foot_force", ContactSource::kFootForce}, {"given", ContactSource::kGiven}},
+                         "torque: GRF from joint torques, eqs. (3)-(4) (needs joints.csv .tau); foot_force: feet.csv <leg>.force; "
+                         "given: feet.csv <leg>.contact flags"),
+          config::section("foot_force", "foot force sensors (source foot_force): F = max(0, scale (raw - offset)), hysteresis",
+                          {field("scale", &o.foot.scale, "[N/unit] gain, one value or one per leg (model order)"),
+                           field("offset", &o.foot.offset, "[unit] reading at zero load, one value or one per leg"),
+                           field("on_fraction", &o.foot.on_fraction, "[-] contact on above this fraction of m g / n_legs"),
+                           field("off_fraction", &o.foot.off_fraction, "[-] contact off at or below this fraction of m g / n_legs"),
+                           field("on_n", &o.foot.on_n, "[N] absolute on threshold; > 0 overrides on_fraction"),
+                           field("off_n", &o.foot.off_n, "[N] absolute off threshold; > 0 overrides off_fraction")}),
+          field("epsilon_fraction", &o.epsilon_fraction,
                 "[-] GRF threshold as a fraction of the static load per leg m g / n_legs"),
           field("epsilon_n", &o.epsilon_n, "[N] absolute threshold; > 0 overrides epsilon_fraction"),
           field("hysteresis_n", &o.hysteresis_n, "[N] hysteresis band (0 = off, the paper)"),

@@ -33,7 +33,8 @@ struct NamedChoice {
   std::function<bool(const std::string&)> set;  ///< false for a name not in `names`
 };
 
-using OptionTarget = std::variant<std::monostate, double*, int*, bool*, Vec3*, std::string*, NamedChoice>;
+/// std::vector<double>*: a YAML list of finite numbers (any length, the owner's validate() checks it).
+using OptionTarget = std::variant<std::monostate, double*, int*, bool*, Vec3*, std::vector<double>*, std::string*, NamedChoice>;
 
 struct OptionEntry {
   std::string key;

@@ -122,6 +122,7 @@ class ProprioFilter final : public legged::Estimator {
   const legged::LeggedEstimate& estimate() const override;
   legged::EstimatorStatistics statistics() const override;
   long long rejectedMeasurements() const override;
+  legged::ContactSource contactSource() const override { return options_.contact.source; }
   void flushStances(legged::EstimateSink& sink) override;
   /// The terrain-aware KF (null for the paper's filter).
   const TerrainKalmanFilter* terrainKf() const { return tkf_.get(); }

@@ -96,6 +96,7 @@ class FactorGraphSmoother final : public legged::Estimator {
   void finish(legged::EstimateSink* sink) override;
   legged::EstimatorStatistics statistics() const override;
   long long rejectedMeasurements() const override { return stats_.rejected_samples; }
+  legged::ContactSource contactSource() const override { return options_.contact.source; }
   void flushStances(legged::EstimateSink& sink) override;
 
   /// Keyframe estimates: those that left the window (their values then), then the window's.

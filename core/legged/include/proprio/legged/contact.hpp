@@ -17,6 +17,24 @@
 // A swing leg that the controller accelerates then reads as unloaded: without it the torques
 // that start a swing read as a load of the order of the leg's weight times its acceleration over
 // g (MuJoCo's HyQ: ~450 N for ~60 ms after each lift-off of a front leg).
+//
+// Contact sources (ContactOptions::source; every estimator takes its contact from here):
+//   torque      the above (needs tau); the default, the paper.
+//   foot_force  a foot force / pressure sensor per leg (LeggedSample::foot_force, feet.csv
+//               `<leg>.force`), calibrated per leg as
+//                 F_l = max(0, scale_l (raw_l - offset_l))                       [N]
+//               with hysteresis: contact turns on when F_l > F_on and off when F_l <= F_off
+//               (F_on > F_off, in N or as fractions of the static load m g / n_legs).
+//               No torques are used. The sensor gives a magnitude only: F_b_foot is taken along
+//               the estimated vertical n_b = -g_b / |g_b| (the attitude estimate's up; the terrain
+//               normal is not known here), F_b_foot = F_l n_b. So F_w_foot.z() = F_l: on flat
+//               ground this is the vertical GRF up to the friction part (|F_t| / |F| ~ 0.1-0.3 in
+//               a trot overstates F_z by 0.5-5 %); on a slope of angle s, by 1 / cos(s) at most.
+//   given       contact flags per leg (LeggedSample::foot_contact, feet.csv `<leg>.contact`,
+//               1 = stance). No force is measured: a stance leg is given the static share of the
+//               weight, F_l = m |g| / n_stance along n_b (0 for a swing leg), which is what the
+//               soft-contact weight and the terrain-aware sinkage models see.
+// The per-sample update makes no heap allocation for any source.
 #pragma once
 
 #include <vector>
@@ -24,10 +42,33 @@
 #include "proprio/core/leg_kinematics.hpp"
 #include "proprio/core/robot_model.hpp"
 #include "proprio/legged/leg_kinematics_cache.hpp"
+#include "proprio/legged/sample.hpp"
 
 namespace proprio::legged {
 
+enum class ContactSource { kTorque, kFootForce, kGiven };
+
+/// "torque", "foot_force", "given" (the YAML spellings).
+const char* toString(ContactSource source);
+
+/// Calibration and thresholds of the foot force sensors (contact.source: foot_force).
+struct FootForceOptions {
+  /// Per-leg gain [N per sensor unit], > 0: one value for every leg or one per leg (model order).
+  std::vector<double> scale{1.0};
+  /// Per-leg reading at zero load [sensor units]: one value for every leg or one per leg.
+  std::vector<double> offset{0.0};
+  /// Contact turns on above F_on = on_fraction m g / n_legs (or on_n [N] when > 0) ...
+  double on_fraction = 0.30;
+  /// ... and off at or below F_off = off_fraction m g / n_legs (or off_n when > 0); F_on > F_off >= 0.
+  double off_fraction = 0.15;
+  double on_n = 0.0;   ///< [N], > 0 overrides on_fraction
+  double off_n = 0.0;  ///< [N], > 0 overrides off_fraction
+};
+
 struct ContactOptions {
+  /// Where contact comes from (see the header comment). Default: the paper's GRF from torques.
+  ContactSource source = ContactSource::kTorque;
+  FootForceOptions foot;  ///< source foot_force
   /// epsilon as a fraction of the static load per leg, m g / n_legs (m = the model's total mass,
   /// g = |g_w|). Used when epsilon_n <= 0. Default 0.35 (docs/filter.md, "Contact threshold").
   double epsilon_fraction = 0.35;
@@ -63,8 +104,22 @@ class ContactDetector {
   /// `g` = |g_w| [m/s^2] for the default threshold. Throws InputError(kBadOption).
   ContactDetector(const RobotModel& model, const ContactOptions& options, double g);
 
-  /// Resolved threshold epsilon [N].
+  /// Resolved threshold epsilon [N] (foot_force: (F_on + F_off) / 2, the centre of the soft
+  /// contact's logistic).
   double epsilon() const { return epsilon_; }
+  /// foot_force: the resolved on/off thresholds [N].
+  double footOn() const { return foot_on_; }
+  double footOff() const { return foot_off_; }
+  ContactSource source() const { return options_.source; }
+
+  /// One sample from whichever source the options name: torque as the update below (in.q, in.qd,
+  /// in.tau); foot_force from in.foot_force, given from in.foot_contact (a sample without them:
+  /// every leg unloaded, no contact). kin's dynamics (h, its GRF) are only updated for torque.
+  void update(const LeggedSample& in, const BaseMotion& base, const Vec3& g_b, LegKinematicsCache* kin = nullptr);
+  /// foot_force / given alone: per leg the raw reading (or flag) in model order, g_b as below.
+  void updateFromFeet(double t, const Eigen::VectorXd& feet, const Vec3& g_b);
+  /// Calibrated force of leg l for a raw reading [N]: max(0, scale_l (raw - offset_l)).
+  double calibratedForce(int leg, double raw) const;
 
   /// One sample: q, qd, tau in the model's joint order; omega_b the (bias-corrected) base angular
   /// velocity [rad/s]; g_b gravity in the base frame [m/s^2]; t [s] for the dwell time. `kin`
@@ -89,6 +144,9 @@ class ContactDetector {
   const RobotModel* model_;
   ContactOptions options_;
   double epsilon_ = 0.0;
+  double foot_on_ = 0.0, foot_off_ = 0.0;
+  double weight_n_ = 0.0;  ///< m |g| [N] (given)
+  std::vector<double> scale_, offset_;  ///< per leg (foot_force)
   std::vector<LegContact> legs_;
   std::vector<double> t_switch_;  ///< time of each leg's last state change [s]
   bool started_ = false;

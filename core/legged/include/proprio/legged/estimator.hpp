@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "proprio/core/so3.hpp"
+#include "proprio/legged/contact.hpp"
 #include "proprio/legged/sample.hpp"
 
 namespace proprio::legged {
@@ -151,6 +152,9 @@ class Estimator {
   virtual EstimatorStatistics statistics() const = 0;
   /// The number of rejected measurements and faults (for a one-line summary).
   virtual long long rejectedMeasurements() const = 0;
+  /// Where its contact comes from (contact.hpp): which streams a run must provide (torque:
+  /// joints.csv .tau; foot_force: feet.csv <leg>.force; given: feet.csv <leg>.contact).
+  virtual ContactSource contactSource() const { return ContactSource::kTorque; }
 };
 
 /// Runs an estimator over a source of samples: `next(sample)` fills the next sample and returns

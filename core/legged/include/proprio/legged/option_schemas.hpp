@@ -18,7 +18,7 @@ namespace proprio::legged {
 
 /// lever_arm, domega_cutoff_hz.
 std::vector<config::OptionEntry> imuFrontEndSchema(ImuFrontEndOptions& o);
-/// epsilon_fraction, epsilon_n, hysteresis_n, min_dwell_s.
+/// source, foot_force: {...}, epsilon_fraction, epsilon_n, hysteresis_n, min_dwell_s, inertia, qdd_*.
 std::vector<config::OptionEntry> contactSchema(ContactOptions& o);
 /// soft, force_scale, use_consistency, consistency_sigma.
 std::vector<config::OptionEntry> softContactSchema(SoftContactOptions& o);

@@ -35,6 +35,13 @@ struct LeggedSample {
   /// playback of logs sets it; beyond the estimator's gap.max_dt_s the joints are not used
   /// (a hole in the joint stream: no contact, leg odometry or footholds from this sample).
   double joints_dt = 0.0;
+  /// Foot sensors (feet.csv, optional): per leg in model order, the raw foot-force reading
+  /// (sensor units; calibrated by ContactOptions::foot) and the given contact flag (0 or 1).
+  /// Each is empty when the log has no such columns; a playback holds the latest feet row at or
+  /// before t (zero-order hold), feet_dt is how old it is [s].
+  Eigen::VectorXd foot_force;
+  Eigen::VectorXd foot_contact;
+  double feet_dt = 0.0;
   bool has_mag = false;      ///< mag holds a magnetometer reading
   Vec3 mag = Vec3::Zero();   ///< magnetic field, IMU frame (any unit)
 
@@ -54,6 +61,7 @@ struct LeggedSample {
     return std::isfinite(t) && std::isfinite(joints_dt) && within(gyro, L::kGyro) && within(acc, L::kAcc) &&
            q.size() == num_joints && qd.size() == num_joints && tau.size() == num_joints &&
            (num_joints == 0 || (within(q, L::kJointQ) && within(qd, L::kJointQd) && within(tau, L::kJointTau))) &&
+           foot_force.allFinite() && foot_contact.allFinite() && std::isfinite(feet_dt) &&
            (!has_mag || mag.allFinite());
   }
 };
