@@ -34,7 +34,15 @@ struct MemorySource {
 struct SensorPlayback::Impl {
   MemorySource source;
   detail::PlaybackCore<MemorySource> core;
-  explicit Impl(const Dataset& ds) : source{ds}, core(source, static_cast<int>(ds.joints.q.rows())) {}
+  const FeetStream* feet = nullptr;
+  std::size_t k_feet = 0;  ///< next feet row to hold
+  detail::FeetHold hold;
+  explicit Impl(const Dataset& ds) : source{ds}, core(source, static_cast<int>(ds.joints.q.rows())) {
+    if (ds.feet && ds.feet->size() > 0) {
+      feet = &*ds.feet;
+      hold.init(static_cast<int>(feet->has_force ? feet->force.rows() : feet->contact.rows()), feet->has_force, feet->has_contact);
+    }
+  }
 };
 
 SensorPlayback::SensorPlayback(const Dataset& dataset) : impl_(std::make_unique<Impl>(dataset)) {
@@ -51,7 +59,20 @@ SensorPlayback::SensorPlayback(const Dataset& dataset) : impl_(std::make_unique<
 
 SensorPlayback::~SensorPlayback() = default;
 
-bool SensorPlayback::next(legged::LeggedSample& frame) { return impl_->core.next(frame); }
+bool SensorPlayback::next(legged::LeggedSample& frame) {
+  Impl& s = *impl_;
+  if (!s.core.next(frame)) return false;
+  if (s.feet) {
+    const FeetStream& f = *s.feet;
+    while (s.k_feet < f.size() && f.t[s.k_feet] <= frame.t) {
+      const auto k = static_cast<Eigen::Index>(s.k_feet);
+      s.hold.take(f.t[s.k_feet], f.has_force ? f.force.col(k).data() : nullptr, f.has_contact ? f.contact.col(k).data() : nullptr);
+      ++s.k_feet;
+    }
+    s.hold.fill(frame);
+  }
+  return true;
+}
 
 std::size_t SensorPlayback::imuIndex() const { return impl_->core.imuIndex(); }
 

@@ -152,4 +152,41 @@ class PlaybackCore {
   std::size_t jj_ = 0;  ///< row j in cur_
 };
 
+/// The zero-order hold of feet.csv rows onto the samples: advance(t, next_t, take) moves to the
+/// latest row at or before t; fill() writes the held row into a sample.
+struct FeetHold {
+  int legs = 0;
+  bool has_force = false, has_contact = false;
+  bool held = false;
+  double t_row = 0.0;
+  Eigen::VectorXd force, contact;  ///< the held row
+  void init(int num_legs, bool with_force, bool with_contact) {
+    legs = num_legs;
+    has_force = with_force;
+    has_contact = with_contact;
+    force.setZero(with_force ? num_legs : 0);
+    contact.setZero(with_contact ? num_legs : 0);
+  }
+  /// Holds row (t, force[l], contact[l]) (pointers to `legs` values, or null).
+  void take(double t, const double* f, const double* c) {
+    held = true;
+    t_row = t;
+    for (int l = 0; l < legs; ++l) {
+      if (has_force) force[l] = f[l];
+      if (has_contact) contact[l] = c[l];
+    }
+  }
+  void fill(legged::LeggedSample& s) const {
+    if (!held) {
+      if (s.foot_force.size() != 0) s.foot_force.resize(0);
+      if (s.foot_contact.size() != 0) s.foot_contact.resize(0);
+      s.feet_dt = 0.0;
+      return;
+    }
+    s.foot_force = force;  // sized once: no allocation after the first held row
+    s.foot_contact = contact;
+    s.feet_dt = s.t - t_row;
+  }
+};
+
 }  // namespace proprio::data::detail

@@ -273,6 +273,9 @@ JointColumns jointColumns(const CsvFile& csv, const RobotModel& robot) {
   }
   schema.check("");  // a missing 't'
   static const char* const kSuffix[3] = {".q", ".qd", ".tau"};
+  // .tau is optional as a whole (a robot without joint torque sensing): every joint or none.
+  jc.has_tau = false;
+  for (const auto& cj : cols) jc.has_tau = jc.has_tau || cj[2] >= 0;
   for (int j = 0; j < nj; ++j) {
     const auto ju = static_cast<std::size_t>(j);
     const std::string& jn = robot.jointNames()[ju];
@@ -280,8 +283,10 @@ JointColumns jointColumns(const CsvFile& csv, const RobotModel& robot) {
       throw InputError(ErrorKind::kMissingJoint, csv.name(), 1, 1,
                        "robot '" + robot.name() + "' joint '" + jn + "' has no columns (expected " + jn + ".q," + jn + ".qd," + jn + ".tau)");
     for (std::size_t k = 0; k < 3; ++k)
-      if (cols[ju][k] < 0)
-        throw csv.headerError(ErrorKind::kMissingColumn, first[ju], "joint '" + jn + "' lacks column '" + jn + kSuffix[k] + "'");
+      if (cols[ju][k] < 0 && (k < 2 || jc.has_tau))
+        throw csv.headerError(ErrorKind::kMissingColumn, first[ju],
+                              "joint '" + jn + "' lacks column '" + jn + kSuffix[k] + "'" +
+                                  (k == 2 ? " (.tau columns are given for every joint or for none)" : ""));
   }
   return jc;
 }
@@ -296,7 +301,7 @@ std::vector<CsvFile::ColumnSink> jointSinks(const CsvFile& csv, const JointColum
     const auto& cj = jc.cols[j];
     sinks[static_cast<std::size_t>(cj[0])] = {q + j, stride};
     sinks[static_cast<std::size_t>(cj[1])] = {qd + j, stride};
-    sinks[static_cast<std::size_t>(cj[2])] = {tau + j, stride};
+    if (cj[2] >= 0) sinks[static_cast<std::size_t>(cj[2])] = {tau + j, stride};
   }
   return sinks;
 }
@@ -311,6 +316,8 @@ JointStream readJoints(const fs::path& path, const RobotModel& robot, int thread
   js.q.resize(nj, static_cast<Eigen::Index>(n));
   js.qd.resize(nj, static_cast<Eigen::Index>(n));
   js.tau.resize(nj, static_cast<Eigen::Index>(n));
+  js.has_tau = jc.has_tau;
+  if (!jc.has_tau) js.tau.setZero();
   csv.parseRowsInto(jc.t, jointSinks(csv, jc, js.t.data(), js.q.data(), js.qd.data(), js.tau.data()), threads);
   checkTimeUnit(js.t.data(), js.t.size(), csv, jc.t);
   return js;
@@ -430,6 +437,76 @@ ContactStream readContacts(const fs::path& path, const RobotModel& robot, int th
   return cs;
 }
 
+FeetColumns feetColumns(const CsvFile& csv, const RobotModel& robot) {
+  HeaderSchema schema(csv);
+  FeetColumns fc;
+  const int t = fc.t = schema.require("t");
+  const int nl = robot.numLegs();
+  std::vector<int> force(static_cast<std::size_t>(nl), -1), contact(static_cast<std::size_t>(nl), -1);
+  int first_force = -1, first_contact = -1;
+  for (int c = 0; c < csv.numColumns(); ++c) {
+    if (c == t) continue;
+    const std::string& name = csv.columns()[static_cast<std::size_t>(c)];
+    const auto dot = name.rfind('.');
+    const std::string foot = dot == std::string::npos ? std::string() : name.substr(0, dot);
+    const std::string suffix = dot == std::string::npos ? std::string() : name.substr(dot + 1);
+    const int leg = foot.empty() ? -1 : robot.legIndex(foot);
+    if ((suffix != "force" && suffix != "contact") || leg < 0)
+      throw csv.headerError(ErrorKind::kUnknownColumn, c,
+                            "unknown column '" + name + "' (expected t or <leg>.force, <leg>.contact for the legs of robot '" +
+                                robot.name() + "')");
+    const bool is_force = suffix == "force";
+    (is_force ? force : contact)[static_cast<std::size_t>(leg)] = c;
+    int& first = is_force ? first_force : first_contact;
+    if (first < 0) first = c;
+    schema.markUsed(c);
+  }
+  schema.check("");  // a missing 't'
+  if (first_force < 0 && first_contact < 0)
+    throw csv.missingColumn("no foot columns (expected <leg>.force or <leg>.contact for every leg of robot '" + robot.name() + "')");
+  for (const bool is_force : {true, false}) {
+    const std::vector<int>& cols = is_force ? force : contact;
+    const int first = is_force ? first_force : first_contact;
+    if (first < 0) continue;
+    for (int l = 0; l < nl; ++l)
+      if (cols[static_cast<std::size_t>(l)] < 0)
+        throw csv.headerError(ErrorKind::kMissingColumn, first,
+                              "leg '" + robot.leg(l).name + "' lacks column '" + robot.leg(l).name + (is_force ? ".force" : ".contact") +
+                                  "' (each set of foot columns is given for every leg)");
+    (is_force ? fc.force : fc.contact) = cols;
+  }
+  return fc;
+}
+
+std::vector<CsvFile::ColumnSink> feetSinks(const CsvFile& csv, const FeetColumns& fc, double* t, double* force,
+                                           double* contact) {
+  std::vector<CsvFile::ColumnSink> sinks(static_cast<std::size_t>(csv.numColumns()));
+  sinks[static_cast<std::size_t>(fc.t)] = {t, 1};
+  const std::size_t nl = std::max(fc.force.size(), fc.contact.size());
+  for (std::size_t l = 0; l < fc.force.size(); ++l) sinks[static_cast<std::size_t>(fc.force[l])] = {force + l, nl};
+  for (std::size_t l = 0; l < fc.contact.size(); ++l) sinks[static_cast<std::size_t>(fc.contact[l])] = {contact + l, nl};
+  return sinks;
+}
+
+FeetStream readFeet(const fs::path& path, const RobotModel& robot, int threads) {
+  CsvFile csv = CsvFile::open(path);
+  const FeetColumns fc = feetColumns(csv, robot);
+  const int nl = robot.numLegs();
+  FeetStream out;
+  const std::size_t n = rowsToAllocate(csv, threads);
+  const auto nn = static_cast<Eigen::Index>(n);
+  out.t.resize(n);
+  out.has_force = fc.hasForce();
+  out.has_contact = fc.hasContact();
+  if (out.has_force) out.force.resize(nl, nn);
+  if (out.has_contact) out.contact.resize(nl, nn);
+  csv.parseRowsInto(fc.t, feetSinks(csv, fc, out.t.data(), out.force.data(), out.contact.data()), threads);
+  for (Eigen::Index k = 0; k < nn && out.has_contact; ++k)
+    for (int l = 0; l < nl; ++l)
+      out.contact(l, k) = flagValue(csv, static_cast<std::size_t>(k), fc.contact[static_cast<std::size_t>(l)], out.contact(l, k));
+  return out;
+}
+
 }  // namespace detail
 
 namespace {
@@ -458,6 +535,7 @@ Dataset readDataset(const fs::path& dir, int threads) {
   detail::readHead(ds, dir);
   ds.imu = detail::readImu(dir / "imu.csv", nt);
   ds.joints = detail::readJoints(dir / "joints.csv", *ds.robot, nt);
+  if (fs::exists(dir / "feet.csv")) ds.feet = detail::readFeet(dir / "feet.csv", *ds.robot, nt);
   if (fs::exists(dir / "groundtruth.csv")) ds.groundtruth = detail::readGroundTruth(dir / "groundtruth.csv", nt);
   if (fs::exists(dir / "contacts.csv")) ds.contacts = detail::readContacts(dir / "contacts.csv", *ds.robot, nt);
   return ds;
@@ -487,6 +565,7 @@ std::vector<InputError> validateDataset(const fs::path& dir) {
   const int nt = parseThreads(0);
   if (fs::exists(dir / "imu.csv")) attempt([&] { detail::readImu(dir / "imu.csv", nt); });
   if (fs::exists(dir / "joints.csv") && robot) attempt([&] { detail::readJoints(dir / "joints.csv", *robot, nt); });
+  if (fs::exists(dir / "feet.csv") && robot) attempt([&] { detail::readFeet(dir / "feet.csv", *robot, nt); });
   if (fs::exists(dir / "groundtruth.csv")) attempt([&] { detail::readGroundTruth(dir / "groundtruth.csv", nt); });
   if (fs::exists(dir / "contacts.csv") && robot) attempt([&] { detail::readContacts(dir / "contacts.csv", *robot, nt); });
   return errors;

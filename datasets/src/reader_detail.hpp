@@ -32,12 +32,27 @@ std::vector<CsvFile::ColumnSink> imuSinks(const CsvFile& csv, const ImuColumns& 
 
 struct JointColumns {
   int t = -1;
-  std::vector<std::array<int, 3>> cols;  ///< per model joint: the columns of .q, .qd, .tau
+  std::vector<std::array<int, 3>> cols;  ///< per model joint: the columns of .q, .qd, .tau (-1: no .tau)
+  bool has_tau = true;  ///< every joint has .tau (false: none has)
 };
 JointColumns jointColumns(const CsvFile& csv, const RobotModel& robot);
-/// Row r at t[r] and column r of the column-major joints x rows arrays q, qd, tau.
+/// Row r at t[r] and column r of the column-major joints x rows arrays q, qd, tau (tau is not
+/// written without .tau columns).
 std::vector<CsvFile::ColumnSink> jointSinks(const CsvFile& csv, const JointColumns& c, double* t, double* q, double* qd,
                                             double* tau);
+
+struct FeetColumns {
+  int t = -1;
+  std::vector<int> force, contact;  ///< per model leg the column of .force / .contact; empty when the set is absent
+  bool hasForce() const { return !force.empty(); }
+  bool hasContact() const { return !contact.empty(); }
+};
+/// t, then for every leg <leg>.force, or <leg>.contact, or both (each set complete).
+FeetColumns feetColumns(const CsvFile& csv, const RobotModel& robot);
+/// Row r at t[r], force[r * legs + l], contact[r * legs + l] (flags as numbers, to be checked
+/// with flagValue).
+std::vector<CsvFile::ColumnSink> feetSinks(const CsvFile& csv, const FeetColumns& c, double* t, double* force,
+                                           double* contact);
 
 struct GroundTruthColumns {
   int t = -1;
@@ -71,5 +86,6 @@ ImuStream readImu(const std::filesystem::path& path, int threads = 1);
 JointStream readJoints(const std::filesystem::path& path, const RobotModel& robot, int threads = 1);
 GroundTruthStream readGroundTruth(const std::filesystem::path& path, int threads = 1);
 ContactStream readContacts(const std::filesystem::path& path, const RobotModel& robot, int threads = 1);
+FeetStream readFeet(const std::filesystem::path& path, const RobotModel& robot, int threads = 1);
 
 }  // namespace proprio::data::detail

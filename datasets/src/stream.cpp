@@ -119,7 +119,7 @@ class JointFile {
     c.t.resize(n_);
     c.q.resize(nj_, n);
     c.qd.resize(nj_, n);
-    c.tau.resize(nj_, n);
+    c.tau.setZero(nj_, n);  // stays zero without .tau columns
     c.sinks = detail::jointSinks(csv_, cols_, c.t.data(), c.q.data(), c.qd.data(), c.tau.data());
   }
   std::size_t read(JointChunk& c) {
@@ -275,129 +275,6 @@ class ChunkPipe {
 
 }  // namespace
 
-// ------------------------------------------------------------------------------------------------
-// readDatasetHead
-// ------------------------------------------------------------------------------------------------
-
-DatasetHead readDatasetHead(const fs::path& dir) {
-  DatasetHead h;
-  Dataset ds;
-  detail::readHead(ds, dir);
-  h.dir = ds.dir;
-  h.meta = std::move(ds.meta);
-  h.robot = std::move(ds.robot);
-  h.has_groundtruth = fs::exists(dir / "groundtruth.csv");
-  h.has_contacts = fs::exists(dir / "contacts.csv");
-  return h;
-}
-
-// ------------------------------------------------------------------------------------------------
-// SensorStream
-// ------------------------------------------------------------------------------------------------
-
-struct SensorStream::Impl {
-  using ImuPipe = ChunkPipe<ImuFile, ImuChunk>;
-  using JointPipe = ChunkPipe<JointFile, JointChunk>;
-
-  /// The playback's source: chunks from the two pipes.
-  struct Source {
-    Impl& s;
-    ImuChunk* imu = nullptr;
-    JointChunk* held[2] = {nullptr, nullptr};  ///< oldest first
-    detail::Fetch nextImu(detail::ImuRows& r) {
-      if (imu) s.imu_pipe->release(imu);
-      imu = nullptr;
-      const detail::Fetch f = s.imu_pipe->pop(imu);
-      if (f == detail::Fetch::kRows) r = {imu->t.data(), imu->gyro.data(), imu->acc.data(), imu->rows};
-      return f;
-    }
-    detail::Fetch nextJoints(detail::JointRows& r) {
-      JointChunk* c = nullptr;
-      const detail::Fetch f = s.joint_pipe->pop(c);
-      if (f != detail::Fetch::kRows) return f;
-      (held[0] ? held[1] : held[0]) = c;
-      r = {c->t.data(), c->q.data(), c->qd.data(), c->tau.data(), c->rows};
-      return f;
-    }
-    void releaseJoints() {
-      if (held[0]) s.joint_pipe->release(held[0]);
-      held[0] = held[1];
-      held[1] = nullptr;
-    }
-  };
-
-  std::optional<ImuFile> imu_file;
-  std::optional<JointFile> joint_file;
-  std::unique_ptr<ImuPipe> imu_pipe;
-  std::unique_ptr<JointPipe> joint_pipe;
-  Source source{*this};
-  std::optional<detail::PlaybackCore<Source>> core;
-  bool finished = false;
-};
-
-SensorStream::SensorStream(const DatasetHead& head, const StreamOptions& options) : impl_(std::make_unique<Impl>()) {
-  if (options.chunk_rows == 0 || options.chunks_ahead == 0)
-    throw std::invalid_argument("SensorStream: chunk_rows and chunks_ahead must be > 0");
-  Impl& s = *impl_;
-  s.imu_file.emplace(head.dir / "imu.csv", options.chunk_rows);
-  try {
-    s.joint_file.emplace(head.dir / "joints.csv", *head.robot, options.chunk_rows);
-  } catch (...) {
-    // readDataset reads imu.csv whole before joints.csv: its first error comes first.
-    ImuChunk c;
-    s.imu_file->init(c);
-    while (s.imu_file->read(c) > 0) {
-    }
-    throw;
-  }
-  // The playback holds one IMU chunk and up to two joint chunks.
-  s.imu_pipe = std::make_unique<Impl::ImuPipe>(*s.imu_file, options.chunks_ahead + 1, options.background);
-  s.joint_pipe = std::make_unique<Impl::JointPipe>(*s.joint_file, options.chunks_ahead + 2, options.background);
-  s.core.emplace(s.source, head.robot->numJoints());
-}
-
-SensorStream::~SensorStream() {
-  // The pipes stop their readers before the files go.
-  impl_->core.reset();
-  impl_->imu_pipe.reset();
-  impl_->joint_pipe.reset();
-}
-
-bool SensorStream::next(legged::LeggedSample& sample) { return !impl_->finished && impl_->core->next(sample); }
-
-double SensorStream::progress() const { return impl_->imu_file->progress(); }
-
-void SensorStream::finish() {
-  Impl& s = *impl_;
-  if (s.finished) return;
-  s.finished = true;
-  // Both files to their ends (the readers run on meanwhile), then their errors in file order.
-  s.source.releaseJoints();
-  s.source.releaseJoints();
-  if (s.source.imu) s.imu_pipe->release(s.source.imu);
-  s.source.imu = nullptr;
-  s.imu_pipe->drain();
-  s.joint_pipe->drain();
-  if (const auto e = s.imu_pipe->error()) std::rethrow_exception(e);
-  if (const auto e = s.joint_pipe->error()) std::rethrow_exception(e);
-}
-
-std::size_t SensorStream::imuRows() const { return impl_->imu_file->rows(); }
-double SensorStream::imuFirstTime() const { return impl_->imu_file->firstTime(); }
-double SensorStream::imuLastTime() const { return impl_->imu_file->lastTime(); }
-std::size_t SensorStream::jointRows() const { return impl_->joint_file->rows(); }
-double SensorStream::jointFirstTime() const { return impl_->joint_file->firstTime(); }
-double SensorStream::jointLastTime() const { return impl_->joint_file->lastTime(); }
-
-std::vector<FileTiming> SensorStream::timings() const {
-  const Stopwatch a = impl_->imu_pipe->timing(), b = impl_->joint_pipe->timing();
-  return {{"imu.csv", a.wall_s, a.cpu_s}, {"joints.csv", b.wall_s, b.cpu_s}};
-}
-
-// ------------------------------------------------------------------------------------------------
-// GroundTruthReader, ContactTruthReader
-// ------------------------------------------------------------------------------------------------
-
 namespace {
 
 /// What both evaluation readers share: the file opened (its error kept), a chunk of rows parsed
@@ -481,6 +358,202 @@ class EvalFile {
 };
 
 }  // namespace
+
+namespace {
+
+/// feet.csv for a SensorStream: a chunk of rows at a time on the calling thread, held onto the
+/// samples (detail::FeetHold); its errors kept for finish().
+struct FeetFeed {
+  EvalFile file;
+  detail::FeetColumns cols;
+  int nl = 0;
+  std::vector<double> t, force, contact;
+  std::vector<CsvFile::ColumnSink> sinks;
+  std::size_t rows = 0, k = 0;
+  detail::FeetHold hold;
+  FeetFeed(const fs::path& path, const RobotModel& robot, std::size_t chunk_rows) : file(path, chunk_rows), nl(robot.numLegs()) {
+    if (!file.open([&](const CsvFile& csv) { cols = detail::feetColumns(csv, robot); })) return;
+    const auto n = chunk_rows * static_cast<std::size_t>(nl);
+    t.resize(chunk_rows);
+    force.resize(n);
+    contact.resize(n);
+    sinks = detail::feetSinks(file.csv(), cols, t.data(), force.data(), contact.data());
+    hold.init(nl, cols.hasForce(), cols.hasContact());
+  }
+  /// Row k of the chunk available (false at the end or at an error).
+  bool peek() {
+    if (k < rows) return true;
+    if (sinks.empty()) return false;
+    k = 0;
+    const auto nlu = static_cast<std::size_t>(nl);
+    rows = file.read(cols.t, sinks, [&](std::size_t r, std::size_t row) {
+      if (cols.hasContact())
+        for (std::size_t l = 0; l < nlu; ++l)
+          contact[r * nlu + l] = detail::flagValue(file.csv(), row, cols.contact[l], contact[r * nlu + l]);
+    });
+    return rows > 0;
+  }
+  /// The latest row at or before s.t into s.
+  void fill(legged::LeggedSample& s) {
+    const auto nlu = static_cast<std::size_t>(nl);
+    while (peek() && t[k] <= s.t) {
+      hold.take(t[k], force.data() + k * nlu, contact.data() + k * nlu);
+      ++k;
+    }
+    hold.fill(s);
+  }
+  void finish() { file.finish(cols.t, sinks); }
+};
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------------
+// readDatasetHead
+// ------------------------------------------------------------------------------------------------
+
+DatasetHead readDatasetHead(const fs::path& dir) {
+  DatasetHead h;
+  Dataset ds;
+  detail::readHead(ds, dir);
+  h.dir = ds.dir;
+  h.meta = std::move(ds.meta);
+  h.robot = std::move(ds.robot);
+  h.has_groundtruth = fs::exists(dir / "groundtruth.csv");
+  h.has_contacts = fs::exists(dir / "contacts.csv");
+  h.has_feet = fs::exists(dir / "feet.csv");
+  try {  // a bad header is reported by SensorStream, in readDataset's order
+    const CsvFile csv = CsvFile::openStream(dir / "joints.csv");
+    h.joints_have_tau = detail::jointColumns(csv, *h.robot).has_tau;
+  } catch (...) {
+  }
+  if (h.has_feet) {
+    try {
+      const CsvFile csv = CsvFile::openStream(dir / "feet.csv");
+      const detail::FeetColumns fc = detail::feetColumns(csv, *h.robot);
+      h.feet_have_force = fc.hasForce();
+      h.feet_have_contact = fc.hasContact();
+    } catch (...) {
+      h.feet_error = std::current_exception();
+    }
+  }
+  return h;
+}
+
+// ------------------------------------------------------------------------------------------------
+// SensorStream
+// ------------------------------------------------------------------------------------------------
+
+struct SensorStream::Impl {
+  using ImuPipe = ChunkPipe<ImuFile, ImuChunk>;
+  using JointPipe = ChunkPipe<JointFile, JointChunk>;
+
+  /// The playback's source: chunks from the two pipes.
+  struct Source {
+    Impl& s;
+    ImuChunk* imu = nullptr;
+    JointChunk* held[2] = {nullptr, nullptr};  ///< oldest first
+    detail::Fetch nextImu(detail::ImuRows& r) {
+      if (imu) s.imu_pipe->release(imu);
+      imu = nullptr;
+      const detail::Fetch f = s.imu_pipe->pop(imu);
+      if (f == detail::Fetch::kRows) r = {imu->t.data(), imu->gyro.data(), imu->acc.data(), imu->rows};
+      return f;
+    }
+    detail::Fetch nextJoints(detail::JointRows& r) {
+      JointChunk* c = nullptr;
+      const detail::Fetch f = s.joint_pipe->pop(c);
+      if (f != detail::Fetch::kRows) return f;
+      (held[0] ? held[1] : held[0]) = c;
+      r = {c->t.data(), c->q.data(), c->qd.data(), c->tau.data(), c->rows};
+      return f;
+    }
+    void releaseJoints() {
+      if (held[0]) s.joint_pipe->release(held[0]);
+      held[0] = held[1];
+      held[1] = nullptr;
+    }
+  };
+
+  std::optional<ImuFile> imu_file;
+  std::optional<JointFile> joint_file;
+  std::unique_ptr<ImuPipe> imu_pipe;
+  std::unique_ptr<JointPipe> joint_pipe;
+  Source source{*this};
+  std::optional<detail::PlaybackCore<Source>> core;
+  std::unique_ptr<FeetFeed> feet;  ///< feet.csv when read
+  bool finished = false;
+};
+
+SensorStream::SensorStream(const DatasetHead& head, const StreamOptions& options) : impl_(std::make_unique<Impl>()) {
+  if (options.chunk_rows == 0 || options.chunks_ahead == 0)
+    throw std::invalid_argument("SensorStream: chunk_rows and chunks_ahead must be > 0");
+  Impl& s = *impl_;
+  s.imu_file.emplace(head.dir / "imu.csv", options.chunk_rows);
+  try {
+    s.joint_file.emplace(head.dir / "joints.csv", *head.robot, options.chunk_rows);
+  } catch (...) {
+    // readDataset reads imu.csv whole before joints.csv: its first error comes first.
+    ImuChunk c;
+    s.imu_file->init(c);
+    while (s.imu_file->read(c) > 0) {
+    }
+    throw;
+  }
+  // The playback holds one IMU chunk and up to two joint chunks.
+  s.imu_pipe = std::make_unique<Impl::ImuPipe>(*s.imu_file, options.chunks_ahead + 1, options.background);
+  s.joint_pipe = std::make_unique<Impl::JointPipe>(*s.joint_file, options.chunks_ahead + 2, options.background);
+  s.core.emplace(s.source, head.robot->numJoints());
+  if (options.read_feet && fs::exists(head.dir / "feet.csv"))
+    s.feet = std::make_unique<FeetFeed>(head.dir / "feet.csv", *head.robot, options.chunk_rows);
+}
+
+SensorStream::~SensorStream() {
+  // The pipes stop their readers before the files go.
+  impl_->core.reset();
+  impl_->imu_pipe.reset();
+  impl_->joint_pipe.reset();
+}
+
+bool SensorStream::next(legged::LeggedSample& sample) {
+  if (impl_->finished || !impl_->core->next(sample)) return false;
+  if (impl_->feet) impl_->feet->fill(sample);
+  return true;
+}
+
+double SensorStream::progress() const { return impl_->imu_file->progress(); }
+
+void SensorStream::finish() {
+  Impl& s = *impl_;
+  if (s.finished) return;
+  s.finished = true;
+  // Both files to their ends (the readers run on meanwhile), then their errors in file order.
+  s.source.releaseJoints();
+  s.source.releaseJoints();
+  if (s.source.imu) s.imu_pipe->release(s.source.imu);
+  s.source.imu = nullptr;
+  s.imu_pipe->drain();
+  s.joint_pipe->drain();
+  if (const auto e = s.imu_pipe->error()) std::rethrow_exception(e);
+  if (const auto e = s.joint_pipe->error()) std::rethrow_exception(e);
+  if (s.feet) s.feet->finish();
+}
+
+std::size_t SensorStream::imuRows() const { return impl_->imu_file->rows(); }
+double SensorStream::imuFirstTime() const { return impl_->imu_file->firstTime(); }
+double SensorStream::imuLastTime() const { return impl_->imu_file->lastTime(); }
+std::size_t SensorStream::jointRows() const { return impl_->joint_file->rows(); }
+double SensorStream::jointFirstTime() const { return impl_->joint_file->firstTime(); }
+double SensorStream::jointLastTime() const { return impl_->joint_file->lastTime(); }
+
+std::vector<FileTiming> SensorStream::timings() const {
+  const Stopwatch a = impl_->imu_pipe->timing(), b = impl_->joint_pipe->timing();
+  return {{"imu.csv", a.wall_s, a.cpu_s}, {"joints.csv", b.wall_s, b.cpu_s}};
+}
+
+// ------------------------------------------------------------------------------------------------
+// GroundTruthReader, ContactTruthReader
+// ------------------------------------------------------------------------------------------------
+
 
 struct GroundTruthReader::Impl {
   EvalFile file;

@@ -41,9 +41,18 @@ DatasetSummary summarize(const Dataset& ds) {
   std::vector<std::string> jc{"t"};
   if (ds.robot) {
     for (const auto& j : ds.robot->jointNames())
-      for (const char* s : {".q", ".qd", ".tau"}) jc.push_back(j + s);
+      for (const char* s : {".q", ".qd", ".tau"})
+        if (ds.joints.has_tau || std::string(s) != ".tau") jc.push_back(j + s);
   }
   out.streams.push_back(summarizeStream("joints.csv", jc, ds.joints.t));
+  if (ds.feet && ds.robot) {
+    std::vector<std::string> fc{"t"};
+    for (const auto& leg : ds.robot->legs()) {
+      if (ds.feet->has_force) fc.push_back(leg.name + ".force");
+      if (ds.feet->has_contact) fc.push_back(leg.name + ".contact");
+    }
+    out.streams.push_back(summarizeStream("feet.csv", fc, ds.feet->t));
+  }
   if (ds.groundtruth) {
     std::vector<std::string> gc = vec3Columns({"t", "px", "py", "pz", "qw", "qx", "qy", "qz"});
     if (ds.groundtruth->hasVelocity()) gc.insert(gc.end(), {"vx", "vy", "vz"});

@@ -183,13 +183,13 @@ void jointsCsv(const JointStream& js, const RobotModel& robot, const std::string
   const int nj = robot.numJoints();
   checkMatrix(js.q.rows(), js.q.cols(), nj, n, "joints.q");
   checkMatrix(js.qd.rows(), js.qd.cols(), nj, n, "joints.qd");
-  checkMatrix(js.tau.rows(), js.tau.cols(), nj, n, "joints.tau");
+  if (js.has_tau) checkMatrix(js.tau.rows(), js.tau.cols(), nj, n, "joints.tau");
   checkTime(js.t, file);
   std::vector<std::string> cols{"t"};
   for (const auto& j : robot.jointNames()) {
     cols.push_back(j + ".q");
     cols.push_back(j + ".qd");
-    cols.push_back(j + ".tau");
+    if (js.has_tau) cols.push_back(j + ".tau");
   }
   CsvWriter w(file, kWriterReserve);
   ChunkedFile sink(out_path, file);
@@ -198,11 +198,11 @@ void jointsCsv(const JointStream& js, const RobotModel& robot, const std::string
     w.field(js.t[static_cast<std::size_t>(k)]);
     const double* q = js.q.col(k).data();
     const double* qd = js.qd.col(k).data();
-    const double* tau = js.tau.col(k).data();
+    const double* tau = js.has_tau ? js.tau.col(k).data() : nullptr;
     for (int j = 0; j < nj; ++j) {
       w.field(q[j]);
       w.field(qd[j]);
-      w.field(tau[j]);
+      if (tau) w.field(tau[j]);
     }
     w.endRow();
     sink.maybeFlush(w);
@@ -258,6 +258,33 @@ void contactsCsv(const ContactStream& cs, const RobotModel& robot, const std::st
     for (int l = 0; l < nl; ++l) {
       w.field(static_cast<long long>(cs.contact(l, k) != 0 ? 1 : 0));
       for (int i = 0; i < 3; ++i) w.field(cs.force_w(3 * l + i, k));
+    }
+    w.endRow();
+    sink.maybeFlush(w);
+  }
+  sink.finish(w);
+}
+
+void feetCsv(const FeetStream& ft, const RobotModel& robot, const std::string& file, const fs::path& out_path) {
+  const auto n = static_cast<Eigen::Index>(ft.size());
+  const int nl = robot.numLegs();
+  if (!ft.has_force && !ft.has_contact) throw std::invalid_argument("writeDataset: feet has neither force nor contact");
+  if (ft.has_force) checkMatrix(ft.force.rows(), ft.force.cols(), nl, n, "feet.force");
+  if (ft.has_contact) checkMatrix(ft.contact.rows(), ft.contact.cols(), nl, n, "feet.contact");
+  checkTime(ft.t, file);
+  std::vector<std::string> cols{"t"};
+  for (const auto& leg : robot.legs()) {
+    if (ft.has_force) cols.push_back(leg.name + ".force");
+    if (ft.has_contact) cols.push_back(leg.name + ".contact");
+  }
+  CsvWriter w(file, kWriterReserve);
+  ChunkedFile sink(out_path, file);
+  w.header(cols);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    w.field(ft.t[static_cast<std::size_t>(k)]);
+    for (int l = 0; l < nl; ++l) {
+      if (ft.has_force) w.field(ft.force(l, k));
+      if (ft.has_contact) w.field(static_cast<long long>(ft.contact(l, k) >= 0.5 ? 1 : 0));
     }
     w.endRow();
     sink.maybeFlush(w);
@@ -321,6 +348,7 @@ void writeDataset(const Dataset& ds, const fs::path& dir, const std::vector<Extr
   jointsCsv(ds.joints, *robot, (target / "joints.csv").string(), st / "joints.csv");
   if (ds.groundtruth) groundTruthCsv(*ds.groundtruth, (target / "groundtruth.csv").string(), st / "groundtruth.csv");
   if (ds.contacts) contactsCsv(*ds.contacts, *robot, (target / "contacts.csv").string(), st / "contacts.csv");
+  if (ds.feet) feetCsv(*ds.feet, *robot, (target / "feet.csv").string(), st / "feet.csv");
   if (!ds.meta.robot_config.empty()) {
     try {
       copyRobotConfig(ds, st);

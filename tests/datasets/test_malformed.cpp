@@ -92,6 +92,17 @@ Pos replaceText(const fs::path& p, const std::string& from, const std::string& t
 /// Position of the first occurrence of `needle` in the file.
 Pos find(const fs::path& p, const std::string& needle) { return replaceText(p, needle, needle); }
 
+/// A valid feet.csv for the small dataset: t and, per leg, .force (sensor units) and .contact.
+void writeValidFeet(const fs::path& d) {
+  std::string text = "t,LF.force,LF.contact,RF.force,RF.contact,LH.force,LH.contact,RH.force,RH.contact\n";
+  for (int k = 0; k < 12; ++k) {
+    text += std::to_string(0.0123 + 0.001 * k).substr(0, 6);
+    for (int l = 0; l < 4; ++l) text += "," + std::to_string(20 + 10 * k + l) + "," + std::to_string((k + l) % 2);
+    text += "\n";
+  }
+  spit(d / "feet.csv", text);
+}
+
 std::vector<Case> corpus() {
   std::vector<Case> c;
   // ---- meta.yaml ----
@@ -261,6 +272,32 @@ std::vector<Case> corpus() {
   c.push_back({"contacts_leg_without_columns", "contacts.csv", ErrorKind::kMissingColumn, [](const fs::path& d) {
                  for (const char* s : {".contact", ".fx", ".fy", ".fz"}) removeColumn(d / "contacts.csv", std::string("RH") + s);
                  return Pos{1, 1};
+               }});
+  // ---- feet.csv (optional foot sensors; each case writes a valid one, then breaks it) ----
+  c.push_back({"feet_force_not_a_number", "feet.csv", ErrorKind::kBadNumber, [](const fs::path& d) {
+                 writeValidFeet(d);
+                 return setField(d / "feet.csv", 4, headerIndex(d / "feet.csv", "RF.force"), "12x");
+               }});
+  c.push_back({"feet_contact_not_binary", "feet.csv", ErrorKind::kBadValue, [](const fs::path& d) {
+                 writeValidFeet(d);
+                 return setField(d / "feet.csv", 5, headerIndex(d / "feet.csv", "LH.contact"), "0.5");
+               }});
+  c.push_back({"feet_unknown_column", "feet.csv", ErrorKind::kUnknownColumn, [](const fs::path& d) {
+                 writeValidFeet(d);
+                 return renameColumn(d / "feet.csv", "LF.force", "LF.pressure");
+               }});
+  c.push_back({"feet_leg_without_force", "feet.csv", ErrorKind::kMissingColumn, [](const fs::path& d) {
+                 writeValidFeet(d);
+                 removeColumn(d / "feet.csv", "RH.force");
+                 return headerPos(d / "feet.csv", "LF.force");  // the set's first column
+               }});
+  c.push_back({"feet_no_foot_columns", "feet.csv", ErrorKind::kMissingColumn, [](const fs::path& d) {
+                 spit(d / "feet.csv", "t\n0.01\n0.02\n");
+                 return Pos{1, 1};
+               }});
+  c.push_back({"feet_time_repeated", "feet.csv", ErrorKind::kTimeNotIncreasing, [](const fs::path& d) {
+                 writeValidFeet(d);
+                 return setField(d / "feet.csv", 6, 0, "0.0153");  // row 5's time again
                }});
   return c;
 }

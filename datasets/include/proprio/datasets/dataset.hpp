@@ -87,7 +87,22 @@ struct JointStream {
   std::vector<double> t;
   Eigen::MatrixXd q;
   Eigen::MatrixXd qd;
-  Eigen::MatrixXd tau;
+  Eigen::MatrixXd tau;  ///< zeros when the file has no .tau columns (has_tau false)
+  /// joints.csv had .tau columns (every joint) or none (a robot without torque sensing).
+  bool has_tau = true;
+  std::size_t size() const { return t.size(); }
+};
+
+/// feet.csv (optional): the foot sensors per leg, model order. `<leg>.force`: the foot force
+/// sensor's raw reading (sensor units, or N when calibrated; contact.foot_force calibrates it);
+/// `<leg>.contact`: a contact flag, 0 or 1. Either set of columns, or both, each for every leg.
+/// Column k of each matrix is sample k; row l is leg l.
+struct FeetStream {
+  std::vector<double> t;
+  bool has_force = false;
+  bool has_contact = false;
+  Eigen::MatrixXd force;    ///< legs x N (0 x 0 without .force columns)
+  Eigen::MatrixXd contact;  ///< legs x N, 0 or 1 (0 x 0 without .contact columns)
   std::size_t size() const { return t.size(); }
 };
 
@@ -119,6 +134,7 @@ struct Dataset {
   JointStream joints;
   std::optional<GroundTruthStream> groundtruth;
   std::optional<ContactStream> contacts;
+  std::optional<FeetStream> feet;
 };
 
 /// The robot a meta names, loaded from the shipped robots or from a robot.yaml next to the

@@ -20,6 +20,7 @@
 #pragma once
 
 #include <cstdint>
+#include <exception>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -38,6 +39,14 @@ struct DatasetHead {
   std::shared_ptr<const RobotModel> robot;
   bool has_groundtruth = false;
   bool has_contacts = false;
+  bool has_feet = false;  ///< feet.csv exists
+  /// From the headers (what a run can check before it starts): joints.csv has .tau columns
+  /// (also true when its header is bad: SensorStream reports that error), feet.csv has
+  /// <leg>.force / <leg>.contact columns; feet_error holds feet.csv's header error, if any.
+  bool joints_have_tau = true;
+  bool feet_have_force = false;
+  bool feet_have_contact = false;
+  std::exception_ptr feet_error;
 };
 DatasetHead readDatasetHead(const std::filesystem::path& dir);
 
@@ -48,6 +57,9 @@ struct StreamOptions {
   std::size_t chunks_ahead = 4;
   /// Parse on background threads (one per file); false: on the calling thread, in next().
   bool background = true;
+  /// Read feet.csv (when the dataset has it) into each sample's foot_force / foot_contact; false:
+  /// leave the file alone (no estimator needs it).
+  bool read_feet = true;
 };
 
 /// Time spent parsing one file: wall time of its reader and CPU time of the thread that parsed it
@@ -60,7 +72,10 @@ struct FileTiming {
 
 /// imu.csv and joints.csv of a dataset, replayed IMU sample by IMU sample as SensorPlayback does
 /// (io.hpp): over the span where both exist, the joint state linearly interpolated at each IMU
-/// time. Memory: a few chunks of rows per file, whatever the length of the log.
+/// time. Memory: a few chunks of rows per file, whatever the length of the log. feet.csv, when
+/// present (and options.read_feet), is read a chunk at a time on the calling thread and held:
+/// each sample gets the latest feet row at or before its time (feet_dt its age; no foot values
+/// before the first row). Its errors come from finish(), after those of joints.csv.
 class SensorStream {
  public:
   /// Opens both files and checks their headers (errors: see the top of this header).
