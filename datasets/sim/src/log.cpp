@@ -85,6 +85,25 @@ void groundStats(SimResult& res, Engine engine, const std::function<double(doubl
   }
 }
 
+void footSensorLog(SimResult& res, const SimOptions& o) {
+  const SimTruth& tr = res.truth;
+  const std::size_t n = tr.t.size();
+  const auto nl = static_cast<Eigen::Index>(tr.F_w_foot.size());
+  data::FeetStream& f = res.dataset.feet.emplace();
+  f.t = tr.t;
+  f.has_force = true;
+  f.has_contact = true;
+  f.force.resize(nl, static_cast<Eigen::Index>(n));
+  f.contact.resize(nl, static_cast<Eigen::Index>(n));
+  FootForceSensor sensor(sensorSpec(o), o.seed);
+  for (std::size_t k = 0; k < n; ++k)
+    for (Eigen::Index l = 0; l < nl; ++l) {
+      const auto lu = static_cast<std::size_t>(l);
+      f.force(l, static_cast<Eigen::Index>(k)) = sensor.read(tr.F_w_foot[lu][k].norm());
+      f.contact(l, static_cast<Eigen::Index>(k)) = tr.contact[lu][k] ? 1.0 : 0.0;
+    }
+}
+
 namespace {
 
 // The segment fields of ground kind g (name, law, parameters, measured load).

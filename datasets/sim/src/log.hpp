@@ -22,6 +22,9 @@ double secantStiffness(const GroundKind& kind, double F, Engine engine, const st
 
 /// Ground statistics per kind from the truth (contact flags, forces, sinkage, terrain labels).
 void groundStats(SimResult& res, Engine engine, const std::function<double(double)>& sls_compression);
+/// feet.csv of the log (res.dataset.feet): per sample and foot the foot force sensor's reading of
+/// the true ground force |F_w_foot| (FootForceSensor, seed o.seed) and the true contact flag.
+void footSensorLog(SimResult& res, const SimOptions& o);
 
 /// meta.yaml of a scenario run (both engines; the legacy home runs keep their own meta):
 /// terrain label, segments (the kind under the base origin) with each kind's parameters, the

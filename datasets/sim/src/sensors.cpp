@@ -1,6 +1,7 @@
 // Sensor models of both engines (SIMULATION.md §7).
 #include "proprio/sim/sensors.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace proprio::sim {
@@ -78,6 +79,12 @@ void SensorModel::mocap(Vec3& p, Mat3& R) {
   if (!spec_.noisy) return;
   p += spec_.mocap_position_noise_m * n_mocap_.vec3();
   R = R * expSO3(spec_.mocap_attitude_noise_rad * n_mocap_.vec3());
+}
+
+double FootForceSensor::read(double force_norm_n) {
+  const double noise = spec_.noisy ? spec_.foot_force_noise_n * n_() : 0.0;
+  const double f = std::min(std::max(force_norm_n + noise, 0.0), spec_.foot_force_saturation_n);
+  return spec_.foot_force_offset + f / spec_.foot_force_scale;
 }
 
 }  // namespace proprio::sim

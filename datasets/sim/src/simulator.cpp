@@ -587,6 +587,10 @@ SensorSpec sensorSpec(const SimOptions& o) {
   s.torque_noise_nm = o.torque_noise_nm;
   s.mocap_position_noise_m = o.mocap_position_noise_m;
   s.mocap_attitude_noise_rad = o.mocap_attitude_noise_rad;
+  s.foot_force_offset = o.foot_force_offset;
+  s.foot_force_scale = o.foot_force_scale;
+  s.foot_force_noise_n = o.foot_force_noise_n;
+  s.foot_force_saturation_n = o.foot_force_saturation_n;
   return s;
 }
 
@@ -698,6 +702,10 @@ void SimOptions::validate() const {
   nonneg(torque_noise_nm, "torque_noise_nm");
   nonneg(mocap_position_noise_m, "mocap_position_noise_m");
   nonneg(mocap_attitude_noise_rad, "mocap_attitude_noise_rad");
+  if (!std::isfinite(foot_force_offset)) badOption("foot_force_offset must be finite");
+  positive(foot_force_scale, "foot_force_scale");
+  nonneg(foot_force_noise_n, "foot_force_noise_n");
+  positive(foot_force_saturation_n, "foot_force_saturation_n");
   // Explicit stiff contact with semi-implicit Euler: omega h must stay well below 2.
   const double h = kSampleDt / substeps;
   if (std::sqrt(ground_stiffness_npm / foot_mass_kg) * h > 0.5)
@@ -718,10 +726,14 @@ void SimOptions::validate() const {
 SimResult simulate(const SimOptions& o, const std::function<void(double)>& progress,
                    std::shared_ptr<const RobotModel> robot) {
   o.validate();
-  if (o.engine == Engine::kMujoco) return detail::simulateMujoco(o, progress, std::move(robot));
-  if (robot) badOption("the home-made engine simulates the shipped HyQ only (robot must be null)");
-  HomeSimulator sim(o);
-  return sim.run(progress);
+  SimResult res = [&] {
+    if (o.engine == Engine::kMujoco) return detail::simulateMujoco(o, progress, std::move(robot));
+    if (robot) badOption("the home-made engine simulates the shipped HyQ only (robot must be null)");
+    HomeSimulator sim(o);
+    return sim.run(progress);
+  }();
+  if (o.write_feet) detail::footSensorLog(res, o);
+  return res;
 }
 
 }  // namespace proprio::sim

@@ -5,7 +5,7 @@
 //
 // Every noise source has its own std::mt19937_64, seeded from (seed, source index): indices 1-8
 // are gyro white noise, acc white noise, gyro bias walk, acc bias walk, turn-on biases, absolute
-// encoder, torque, mocap. The physics never sees the noise.
+// encoder, torque, mocap; 9 the foot force sensors. The physics never sees the noise.
 //
 // Time: every 1 kHz stream has sample k at t_k = k * kSampleDt.
 #pragma once
@@ -43,6 +43,11 @@ struct SensorSpec {
   double torque_noise_nm = 0.4;          ///< white torque noise, every joint [N m]
   double mocap_position_noise_m = 1e-3;  ///< per axis [m]
   double mocap_attitude_noise_rad = 1.7e-3;  ///< per axis, right perturbation [rad]
+  /// Foot force sensors (feet.csv, FootForceSensor): raw = offset + min(max(|F| + sigma n, 0), F_sat) / scale.
+  double foot_force_offset = 20.0;         ///< reading at zero load [sensor units]
+  double foot_force_scale = 0.5;           ///< [N per sensor unit], > 0
+  double foot_force_noise_n = 3.0;         ///< white noise on the force [N]
+  double foot_force_saturation_n = 1500.0; ///< the sensor reads at most this force [N], > 0
 };
 
 /// One Gaussian noise source with its own generator (deterministic given seed and index).
@@ -89,6 +94,22 @@ class SensorModel {
   Vec3 b_gyro_ = Vec3::Zero(), b_acc_ = Vec3::Zero();
   double res_abs_ = 0.0, res_inc_ = 0.0, alpha_qd_ = 0.0;
   Eigen::VectorXd q_abs0_, q_true0_, q_meas_prev_, qd_filt_;
+};
+
+/// The foot force (pressure) sensors of a log, one per foot (noise source index 9): for the true
+/// force the ground exerts on the foot F (the engine's contact force) the reading is
+///   raw = offset + min(max(|F| + sigma n, 0), F_sat) / scale          [sensor units]
+/// (noise-free spec: sigma = 0; offset, scale and saturation are the sensor's, kept). Calibrated
+/// back by contact.foot_force with the same scale and offset: F = scale (raw - offset).
+class FootForceSensor {
+ public:
+  FootForceSensor(const SensorSpec& spec, std::uint64_t seed) : spec_(spec), n_(seed, 9) {}
+  /// One reading, for |F| [N]; call for every foot of every sample in order.
+  double read(double force_norm_n);
+
+ private:
+  SensorSpec spec_;
+  NoiseSource n_;
 };
 
 }  // namespace proprio::sim

@@ -124,6 +124,12 @@ struct SimOptions {
   double torque_noise_nm = 0.4;          ///< white torque noise, every joint [N m]
   double mocap_position_noise_m = 1e-3;  ///< per axis [m]
   double mocap_attitude_noise_rad = 1.7e-3;  ///< per axis, right perturbation [rad]
+  // Foot force sensors (feet.csv: <leg>.force raw, <leg>.contact the true flag; SIMULATION.md §7)
+  double foot_force_offset = 20.0;         ///< reading at zero load [sensor units]
+  double foot_force_scale = 0.5;           ///< [N per sensor unit], > 0
+  double foot_force_noise_n = 3.0;         ///< white noise on the force [N], >= 0
+  double foot_force_saturation_n = 1500.0; ///< largest force the sensor reads [N], > 0
+  bool write_feet = true;                  ///< false: no feet.csv (the dataset's feet stream empty)
 
   // --- MuJoCo engine ----------------------------------------------------------------------
   MujocoOptions mujoco;
