@@ -168,6 +168,46 @@ std::vector<proprio::cli::Estimator> selectEstimators(const std::string& which) 
   return chosen;
 }
 
+// The streams the estimator's contact source needs (contact.source): torque needs joints.csv's
+// .tau columns, foot_force feet.csv's <leg>.force, given feet.csv's <leg>.contact. A missing one is
+// an input error naming the file and the option that would work with what the dataset has.
+void checkContactInputs(const proprio::data::DatasetHead& head, proprio::legged::ContactSource source) {
+  using proprio::legged::ContactSource;
+  const std::string joints = (head.dir / "joints.csv").string();
+  const std::string feet = (head.dir / "feet.csv").string();
+  if (source != ContactSource::kTorque && head.feet_error) std::rethrow_exception(head.feet_error);
+  std::vector<std::string> options;
+  if (head.joints_have_tau) options.push_back("contact.source: torque (joints.csv has .tau)");
+  if (head.feet_have_force) options.push_back("contact.source: foot_force (feet.csv has <leg>.force)");
+  if (head.feet_have_contact) options.push_back("contact.source: given (feet.csv has <leg>.contact)");
+  std::string alternatives;
+  for (std::size_t i = 0; i < options.size(); ++i) alternatives += (i == 0 ? "" : " or ") + options[i];
+  if (alternatives.empty()) alternatives = "nothing in this dataset gives contact";
+  const std::string use = "; use " + alternatives;
+  const std::string opt = std::string("contact.source: ") + proprio::legged::toString(source);
+  switch (source) {
+    case ContactSource::kTorque:
+      if (!head.joints_have_tau)
+        throw InputError(ErrorKind::kMissingColumn, joints, 1, 1,
+                         "joints.csv has no .tau columns: " + opt + " needs them" +
+                             (options.empty() ? std::string("; add feet.csv with <leg>.force or <leg>.contact and use contact.source: foot_force or given")
+                                              : use));
+      return;
+    case ContactSource::kFootForce:
+    case ContactSource::kGiven: {
+      const bool force = source == ContactSource::kFootForce;
+      if (!head.has_feet)
+        throw InputError(ErrorKind::kIo, feet, 0, 0,
+                         std::string("required file missing: ") + opt + " needs feet.csv (t and " + (force ? "<leg>.force" : "<leg>.contact") +
+                             " for every leg)" + (options.empty() ? std::string() : use));
+      if (force ? !head.feet_have_force : !head.feet_have_contact)
+        throw InputError(ErrorKind::kMissingColumn, feet, 1, 1,
+                         std::string("feet.csv has no ") + (force ? "<leg>.force" : "<leg>.contact") + " columns: " + opt + " needs them" + use);
+      return;
+    }
+  }
+}
+
 // The configuration file: a map whose top-level keys are estimator names.
 YAML::Node loadConfig(const std::string& file) {
   if (file.empty()) return YAML::Node();
@@ -347,6 +387,7 @@ class RunCommand {
     std::exception_ptr estimator_error;
     try {
       const std::unique_ptr<proprio::legged::Estimator> est = e.make(head_, section, args_.config, r.used_config);
+      checkContactInputs(head_, est->contactSource());
       proprio::legged::LeggedSample sample(head_.robot->numJoints());
       std::vector<int> joint_leg(static_cast<std::size_t>(head_.robot->numJoints()), -1);
       for (int l = 0; l < head_.robot->numLegs(); ++l) {

@@ -13,3 +13,9 @@ target_compile_definitions(test_faults PRIVATE PROPRIO_CLI="$<TARGET_FILE:propri
 proprio_test(NAME test_kill SOURCES test_kill.cpp DEPS proprio::datasets TIMEOUT 600)
 add_dependencies(test_kill proprio)
 target_compile_definitions(test_kill PRIVATE PROPRIO_CLI="$<TARGET_FILE:proprio>")
+
+# contact.source torque | foot_force | given end to end on short simulated logs (both engines),
+# foot_force and given on logs without joint torques; the missing-stream errors.
+proprio_test(NAME test_contact_sources SOURCES test_contact_sources.cpp DEPS proprio::datasets nlohmann_json::nlohmann_json TIMEOUT 600)
+add_dependencies(test_contact_sources proprio)
+target_compile_definitions(test_contact_sources PRIVATE PROPRIO_CLI="$<TARGET_FILE:proprio>")

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "proprio/core/error.hpp"
+#include "proprio/core/imu.hpp"
 #include "proprio/core/robot_loader.hpp"
 #include "proprio/legged/contact.hpp"
 
@@ -12,6 +13,7 @@ namespace proprio::legged {
 namespace {
 
 const Vec3 kGw(0.0, 0.0, -kStandardGravity);
+
 
 ContactOptions footOptions(double on_n, double off_n) {
   ContactOptions o;
@@ -124,6 +126,11 @@ TEST(ContactSources, GivenFlagsShareTheWeight) {
   EXPECT_NEAR(d.leg(0).F_b_foot.z(), half, 1e-9);
   EXPECT_DOUBLE_EQ(d.leg(1).force_norm, 0.0);
   EXPECT_EQ(d.numStance(), 2);
+  // Tilted: the share along the estimated vertical.
+  const Mat3 R_w_b = rotationFromRollPitchYaw(-0.2, 0.25, 0.5);
+  d.updateFromFeet(0.0005, flags, R_w_b.transpose() * kGw);
+  EXPECT_NEAR((R_w_b * d.leg(3).F_b_foot - Vec3(0, 0, half)).norm(), 0.0, 1e-9);
+  EXPECT_DOUBLE_EQ(d.leg(2).force_norm, 0.0);
   // A sample without flags: no contact (and no allocation either way).
   d.updateFromFeet(0.001, Eigen::VectorXd(), kGw);
   EXPECT_EQ(d.numStance(), 0);

@@ -161,6 +161,7 @@ void ContactDetector::updateFromFeet(double t, const Eigen::VectorXd& feet, cons
   if (options_.source == ContactSource::kGiven) {
     int n_stance = 0;
     for (int i = 0; i < nl; ++i) n_stance += have && feet[i] >= 0.5 ? 1 : 0;
+    // The static share of the weight per stance leg, along the estimated vertical.
     const double share = n_stance > 0 ? weight_n_ / n_stance : 0.0;
     for (int i = 0; i < nl; ++i) {
       LegContact& c = legs_[static_cast<std::size_t>(i)];

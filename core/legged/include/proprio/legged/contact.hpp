@@ -31,9 +31,11 @@
 //               ground this is the vertical GRF up to the friction part (|F_t| / |F| ~ 0.1-0.3 in
 //               a trot overstates F_z by 0.5-5 %); on a slope of angle s, by 1 / cos(s) at most.
 //   given       contact flags per leg (LeggedSample::foot_contact, feet.csv `<leg>.contact`,
-//               1 = stance). No force is measured: a stance leg is given the static share of the
-//               weight, F_l = m |g| / n_stance along n_b (0 for a swing leg), which is what the
-//               soft-contact weight and the terrain-aware sinkage models see.
+//               1 = stance). No force is measured: each stance leg is given the static share of
+//               the weight, F_l = m |g| / n_stance along n_b (0 for a swing leg), which is what the
+//               soft-contact weight and the terrain-aware sinkage models see. (Newton's law for
+//               the whole robot, m f_b / n_stance from the accelerometer, was measured worse on
+//               MuJoCo foam: terrain-aware velocity RMS 0.10-0.15 m/s against 0.02-0.09.)
 // The per-sample update makes no heap allocation for any source.
 #pragma once
 
@@ -116,7 +118,8 @@ class ContactDetector {
   /// in.tau); foot_force from in.foot_force, given from in.foot_contact (a sample without them:
   /// every leg unloaded, no contact). kin's dynamics (h, its GRF) are only updated for torque.
   void update(const LeggedSample& in, const BaseMotion& base, const Vec3& g_b, LegKinematicsCache* kin = nullptr);
-  /// foot_force / given alone: per leg the raw reading (or flag) in model order, g_b as below.
+  /// foot_force / given alone: per leg the raw reading (or flag) in model order, g_b gravity in
+  /// the base frame [m/s^2] (the estimated vertical).
   void updateFromFeet(double t, const Eigen::VectorXd& feet, const Vec3& g_b);
   /// Calibrated force of leg l for a raw reading [N]: max(0, scale_l (raw - offset_l)).
   double calibratedForce(int leg, double raw) const;
