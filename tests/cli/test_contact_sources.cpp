@@ -57,7 +57,7 @@ double velRms(const nlohmann::json& m) {
 
 /// Not met today: on foam the terrain-aware variants with given flags (no force: the static
 /// share m |g| / n_stance per stance leg drives their sinkage law) reach 2.4-3.6x the torque
-/// runs' velocity RMS (filter_terrain 0.093 m/s against 0.029, smoother_terrain 0.089 against
+/// runs' velocity RMS (filter_terrain 0.094 m/s against 0.034, smoother_terrain 0.089 against
 /// 0.025, batch_terrain 0.023 against 0.0096), still below the plain estimators' 0.22-0.26.
 bool knownUnmet(const std::string& key) {
   static const std::vector<std::string> list = {"mujoco_soft/given/filter_terrain", "mujoco_soft/given/smoother_terrain",
@@ -67,7 +67,7 @@ bool knownUnmet(const std::string& key) {
 
 struct LogCase {
   std::string engine, terrain;
-  double min_accuracy_foot;   ///< contact accuracy bound, foot_force (measured 0.899 home rigid, 0.955 MuJoCo foam)
+  double min_accuracy_foot;   ///< contact accuracy bound, foot_force (measured 0.899 home rigid, 0.955 MuJoCo foam, 2026-12-25)
 };
 
 class ContactSourcesE2E : public ::testing::TestWithParam<LogCase> {};
