@@ -49,11 +49,19 @@ std::vector<std::map<std::string, std::string>> readCsv(const fs::path& p) {
   std::istringstream in(slurp(p));
   std::string line;
   std::vector<std::string> header;
+  // RFC 4180 fields: a quoted field may hold commas, a doubled quote is one quote.
   const auto split = [](const std::string& s) {
     std::vector<std::string> out;
     std::string cur;
-    for (char c : s) {
-      if (c == ',') {
+    bool quoted = false;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const char c = s[i];
+      if (quoted && c == '"' && i + 1 < s.size() && s[i + 1] == '"') {
+        cur += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = !quoted;
+      } else if (c == ',' && !quoted) {
         out.push_back(cur);
         cur.clear();
       } else {
@@ -281,7 +289,7 @@ TEST_F(SweepCli, RowsEqualSingleRunsARerunRunsNothingAndOnlyMissingRunsAreRedone
       "name: threshold\n"
       "datasets:\n"
       "  - {name: rigid, simulate: {scenario: rigid, duration_s: 5, seed: 3}}\n"
-      "  - {name: foam, path: " + foam.string() + "}\n"
+      "  - {name: \"foam, \\\"soft\\\"\", path: " + foam.string() + "}\n"  // a comma and quotes: RFC 4180 in table.csv
       "estimators: [filter, filter_terrain]\n"
       "metrics:\n"
       "  z_drift_m: overall.final_drift_m[2]\n"
@@ -323,8 +331,10 @@ TEST_F(SweepCli, RowsEqualSingleRunsARerunRunsNothingAndOnlyMissingRunsAreRedone
     z_by[est + "/" + r.at("dataset") + "/" + eps] = m["overall"]["final_drift_m"][2].get<double>();
   }
   // The override reaches the estimator: the threshold changes the foam drift.
-  EXPECT_NE(z_by["filter/foam/0.2"], z_by["filter/foam/0.5"]);
-  EXPECT_NE(z_by["filter_terrain/foam/0.2"], z_by["filter_terrain/foam/0.5"]);
+  const std::string foam_name = "foam, \"soft\"";  // read back whole from its quoted CSV field
+  ASSERT_EQ(z_by.count("filter/" + foam_name + "/0.2"), 1u);
+  EXPECT_NE(z_by["filter/" + foam_name + "/0.2"], z_by["filter/" + foam_name + "/0.5"]);
+  EXPECT_NE(z_by["filter_terrain/" + foam_name + "/0.2"], z_by["filter_terrain/" + foam_name + "/0.5"]);
   const auto summary = readCsv(study / "summary.csv");
   EXPECT_EQ(summary.size(), 12u);  // 2 groups x 2 estimators x 3 thresholds, one log each
   if (fs::exists("/usr/bin/python3")) {

@@ -22,13 +22,24 @@ bool applies(const Override& o, const std::string& estimator) {
   return std::find(o.applies_to.begin(), o.applies_to.end(), estimator) != o.applies_to.end();
 }
 
+/// One CSV field (RFC 4180): in double quotes, inner quotes doubled, when it holds a comma, a
+/// quote or a line break (a dataset named "foam, 2 cm" or a list-valued override); else as is.
+std::string csvField(const std::string& s) {
+  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
+}
+
 /// A parameter's value for a row: the canonical text without quotes, "" when it does not apply.
-std::string parameterValue(const Configuration& c, const std::string& key, const std::string& estimator, bool csv) {
+std::string parameterValue(const Configuration& c, const std::string& key, const std::string& estimator) {
   for (const auto& o : c.overrides)
     if (o.key == key && applies(o, estimator)) {
       std::string v = o.value;
       if (v.size() >= 2 && v.front() == '"' && v.back() == '"') v = v.substr(1, v.size() - 2);
-      if (csv) std::replace(v.begin(), v.end(), ',', ' ');
       return v;
     }
   return "";
@@ -108,7 +119,7 @@ std::vector<SummaryRow> summarize(const StudySpec& spec, const std::vector<Plann
     const std::string& group = spec.datasets[p.dataset].group;
     std::vector<std::string> params;
     for (const auto& k : spec.parameters)
-      params.push_back(parameterValue(spec.configurations[p.configuration], k, p.estimator, false));
+      params.push_back(parameterValue(spec.configurations[p.configuration], k, p.estimator));
     std::string key = group + "\n" + p.estimator;
     for (const auto& v : params) key += "\n" + v;
     auto it = index.find(key);
@@ -153,13 +164,13 @@ void writeResults(const StudySpec& spec, const std::vector<PlannedRun>& plan, co
   std::string csv = "dataset,group,dataset_hash,estimator";
   std::string mdt = "| dataset | estimator |";
   for (const auto& k : spec.parameters) {
-    csv += "," + k;
+    csv += "," + csvField(k);
     mdt += " " + k + " |";
   }
   csv += ",run,status";
   mdt += " run | status |";
   for (const auto& m : spec.metrics) {
-    csv += "," + m.name;
+    csv += "," + csvField(m.name);
     mdt += " " + m.name + " |";
   }
   csv += "\n";
@@ -169,11 +180,12 @@ void writeResults(const StudySpec& spec, const std::vector<PlannedRun>& plan, co
   for (const ResultRow& r : rows) {
     const PlannedRun& p = plan[r.planned];
     const DatasetEntry& d = spec.datasets[p.dataset];
-    csv += d.name + "," + d.group + "," + p.dataset_hash + "," + p.estimator;
+    csv += csvField(d.name) + "," + csvField(d.group) + "," + p.dataset_hash + "," + p.estimator;
     mdt += "| " + d.name + " | " + p.estimator + " |";
     for (const auto& k : spec.parameters) {
-      csv += "," + parameterValue(spec.configurations[p.configuration], k, p.estimator, true);
-      mdt += " " + md(parameterValue(spec.configurations[p.configuration], k, p.estimator, false)) + " |";
+      const std::string v = parameterValue(spec.configurations[p.configuration], k, p.estimator);
+      csv += "," + csvField(v);
+      mdt += " " + md(v) + " |";
     }
     csv += "," + p.hash + "," + statusName(r.status);
     mdt += " " + p.hash + " | " + statusName(r.status) + " |";
@@ -192,13 +204,13 @@ void writeResults(const StudySpec& spec, const std::vector<PlannedRun>& plan, co
   std::string scsv = "group,estimator";
   std::string smd = "| group | estimator |";
   for (const auto& k : spec.parameters) {
-    scsv += "," + k;
+    scsv += "," + csvField(k);
     smd += " " + k + " |";
   }
   scsv += ",logs,failed";
   smd += " logs | failed |";
   for (const auto& m : spec.metrics) {
-    scsv += "," + m.name + "_median," + m.name + "_min," + m.name + "_max";
+    scsv += "," + csvField(m.name + "_median") + "," + csvField(m.name + "_min") + "," + csvField(m.name + "_max");
     smd += " " + m.name + " median [min, max] |";
   }
   scsv += "\n";
@@ -206,12 +218,10 @@ void writeResults(const StudySpec& spec, const std::vector<PlannedRun>& plan, co
   for (std::size_t i = 0; i < 4 + spec.parameters.size() + spec.metrics.size(); ++i) smd += "---|";
   smd += "\n";
   for (const SummaryRow& s : summary) {
-    scsv += s.group + "," + s.estimator;
+    scsv += csvField(s.group) + "," + s.estimator;
     smd += "| " + s.group + " | " + s.estimator + " |";
     for (const auto& v : s.parameters) {
-      std::string c = v;
-      std::replace(c.begin(), c.end(), ',', ' ');
-      scsv += "," + c;
+      scsv += "," + csvField(v);
       smd += " " + md(v) + " |";
     }
     scsv += "," + std::to_string(s.logs) + "," + std::to_string(s.failed);

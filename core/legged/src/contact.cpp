@@ -126,18 +126,22 @@ void ContactDetector::update(double t, const LegVectorRef& q, const LegVectorRef
     LegContact& c = legs_[k];
     c.F_b_foot = kin->groundReactionForce(i);
     c.force_norm = c.F_b_foot.norm();
-    // Eq. (4), with optional hysteresis (on/off thresholds) and dwell time.
-    bool want = c.alpha ? (c.force_norm > off) : (c.force_norm > on);
-    if (!started_) {
-      want = c.force_norm > epsilon_;
-      t_switch_[k] = t;
-    } else if (want != c.alpha && options_.min_dwell_s > 0.0 && t - t_switch_[k] < options_.min_dwell_s) {
-      want = c.alpha;
-    }
-    if (want != c.alpha) t_switch_[k] = t;
-    c.alpha = want;
+    switchLeg(k, c.force_norm, on, off, t);
   }
   started_ = true;
+}
+
+void ContactDetector::switchLeg(std::size_t k, double force_norm, double on, double off, double t) {
+  LegContact& c = legs_[k];
+  bool want = c.alpha ? (force_norm > off) : (force_norm > on);
+  if (!started_) {
+    want = force_norm > epsilon_;
+    t_switch_[k] = t;
+  } else if (want != c.alpha && options_.min_dwell_s > 0.0 && t - t_switch_[k] < options_.min_dwell_s) {
+    want = c.alpha;
+  }
+  if (want != c.alpha) t_switch_[k] = t;
+  c.alpha = want;
 }
 
 double ContactDetector::calibratedForce(int leg, double raw) const {
@@ -178,15 +182,7 @@ void ContactDetector::updateFromFeet(double t, const Eigen::VectorXd& feet, cons
     c.force_norm = have ? calibratedForce(i, feet[i]) : 0.0;
     c.F_b_foot = c.force_norm * n_b;
     // Hysteresis: on above F_on, off at or below F_off; the first sample against their centre.
-    bool want = c.alpha ? (c.force_norm > foot_off_) : (c.force_norm > foot_on_);
-    if (!started_) {
-      want = c.force_norm > epsilon_;
-      t_switch_[k] = t;
-    } else if (want != c.alpha && options_.min_dwell_s > 0.0 && t - t_switch_[k] < options_.min_dwell_s) {
-      want = c.alpha;
-    }
-    if (want != c.alpha) t_switch_[k] = t;
-    c.alpha = want;
+    switchLeg(k, c.force_norm, foot_on_, foot_off_, t);
   }
   started_ = true;
 }

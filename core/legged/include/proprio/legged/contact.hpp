@@ -153,6 +153,9 @@ class ContactDetector {
   std::vector<LegContact> legs_;
   std::vector<double> t_switch_;  ///< time of each leg's last state change [s]
   bool started_ = false;
+  /// Eq. (4) with hysteresis and dwell time, for either source: leg k's flag from its force [N]
+  /// against the on/off thresholds at time t (the first sample against epsilon_, their centre).
+  void switchLeg(std::size_t k, double force_norm, double on, double off, double t);
   LegKinematicsCache own_kin_;
   Eigen::VectorXd qd_prev_, qdd_;  ///< inertia: the last qd and the low-passed qdd (model order)
   double t_prev_ = 0.0;
