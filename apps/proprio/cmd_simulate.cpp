@@ -118,8 +118,9 @@ PROPRIO_COMMAND({"simulate", "Simulate HyQ trotting (home-made engine or MuJoCo;
                    sub.add_flag("--ideal-sensors", a->ideal, "No sensor noise, quantisation or bias");
                    sub.add_flag("--list-scenarios", a->list, "Print every scenario with its description and exit");
                    sub.add_option("--event", a->events,
-                                  "A scenario event, repeatable: push:t=S,dv=X,Y,Z[,duration=S] or "
-                                  "slip:t=S,leg=NAME,distance=X,Y[,duration=S] (home engine; SIMULATION.md §13)");
+                                  "A scenario event, repeatable: push:t=S,dv=X,Y,Z[,duration=S], "
+                                  "slip:t=S,leg=NAME,distance=X,Y[,duration=S] (home engine) or "
+                                  "lift:t=S[,duration=S][,height=M] (SIMULATION.md §13)");
                    sub.add_option("--events", a->events_file, "A YAML file of scenario events ({events: [...]}, SIMULATION.md §13)");
                    sub.add_option("--out", a->out, "Dataset folder to write");
                    sub.callback([a] { runSimulate(*a); });

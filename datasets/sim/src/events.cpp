@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <numbers>
 #include <sstream>
 
 #include "proprio/core/error.hpp"
@@ -26,7 +27,9 @@ bool parseNumber(const std::string& s, double& out) {
 
 }  // namespace
 
-const char* eventKindName(EventKind k) { return k == EventKind::kPush ? "push" : "slip"; }
+const char* eventKindName(EventKind k) {
+  return k == EventKind::kPush ? "push" : k == EventKind::kSlip ? "slip" : "lift";
+}
 
 std::string eventProblem(const SimEvent& e) {
   if (!(std::isfinite(e.t_s) && e.t_s >= 0.0)) return "'t' must be >= 0 [s]";
@@ -34,9 +37,17 @@ std::string eventProblem(const SimEvent& e) {
     if (!(e.duration_s > 0.0 && e.duration_s <= 0.2)) return "'duration' must be in (0, 0.2] [s]";
     const double n = e.dv_w_mps.norm();
     if (!(n > 0.0 && n <= 3.0)) return "'dv' must have a norm in (0, 3] [m/s]";
+  } else if (e.kind == EventKind::kLift) {
+    if (!(e.duration_s > 0.0 && e.duration_s <= 2.0)) return "'duration' must be in (0, 2] [s]";
+    if (!(e.height_m > 0.0 && e.height_m <= 0.3)) return "'height' must be in (0, 0.3] [m]";
   } else {
     if (!(e.duration_s > 0.0 && e.duration_s <= 0.4)) return "'duration' must be in (0, 0.4] [s] (within a stance)";
     if (e.leg.empty()) return "'leg' is required (a leg of the robot)";
+    if (e.friction != 0.0) {
+      if (e.distance_w_m != Vec3::Zero()) return "'distance' (a sliding ground) and 'friction' (a slippery patch) exclude each other";
+      if (!(e.friction >= 0.01 && e.friction <= 0.5)) return "'friction' must be in [0.01, 0.5]";
+      return "";
+    }
     const double n = e.distance_w_m.norm();
     if (!(n > 0.0 && n <= 0.5) || e.distance_w_m.z() != 0.0) return "'distance' must be x, y with a norm in (0, 0.5] [m]";
   }
@@ -45,7 +56,7 @@ std::string eventProblem(const SimEvent& e) {
 
 SimEvent parseEvent(std::string_view spec) {
   const std::size_t colon = spec.find(':');
-  if (colon == std::string_view::npos) badEvent(spec, "expected KIND:key=value,... (kinds: push, slip)");
+  if (colon == std::string_view::npos) badEvent(spec, "expected KIND:key=value,... (kinds: push, slip, lift)");
   const std::string kind(spec.substr(0, colon));
   SimEvent e;
   if (kind == "push") {
@@ -54,8 +65,11 @@ SimEvent parseEvent(std::string_view spec) {
   } else if (kind == "slip") {
     e.kind = EventKind::kSlip;
     e.duration_s = 0.25;
+  } else if (kind == "lift") {
+    e.kind = EventKind::kLift;
+    e.duration_s = 0.5;
   } else {
-    badEvent(spec, "unknown event kind '" + kind + "' (one of push, slip)");
+    badEvent(spec, "unknown event kind '" + kind + "' (one of push, slip, lift)");
   }
   // key=value tokens; a token without '=' continues the previous key's vector.
   std::vector<std::pair<std::string, std::vector<std::string>>> kv;
@@ -95,6 +109,12 @@ SimEvent parseEvent(std::string_view spec) {
     } else if (key == "distance" && e.kind == EventKind::kSlip) {
       e.distance_w_m = vec(2);
       have_vec = true;
+    } else if (key == "friction" && e.kind == EventKind::kSlip) {
+      e.friction = scalar();
+      if (e.friction == 0.0) badEvent(spec, "'friction' must be in [0.01, 0.5]");
+      have_vec = true;
+    } else if (key == "height" && e.kind == EventKind::kLift) {
+      e.height_m = scalar();
     } else if (key == "leg" && e.kind == EventKind::kSlip) {
       if (vals.size() != 1) badEvent(spec, "'leg': expected one leg name");
       e.leg = vals[0];
@@ -103,7 +123,7 @@ SimEvent parseEvent(std::string_view spec) {
     }
   }
   if (!have_t) badEvent(spec, "'t' is required");
-  if (!have_vec) badEvent(spec, e.kind == EventKind::kPush ? "'dv' is required" : "'distance' is required");
+  if (!have_vec && e.kind != EventKind::kLift) badEvent(spec, e.kind == EventKind::kPush ? "'dv' is required" : "'distance' or 'friction' is required");
   if (const std::string p = eventProblem(e); !p.empty()) badEvent(spec, p);
   return e;
 }
@@ -132,14 +152,25 @@ std::vector<SimEvent> readEventSpec(const std::filesystem::path& file) {
     } else if (kind_s == "slip") {
       e.kind = EventKind::kSlip;
       e.duration_s = 0.25;
-      yaml::rejectUnknownKeys(n, {"kind", "t", "duration", "leg", "distance"}, name, "a slip");
+      yaml::rejectUnknownKeys(n, {"kind", "t", "duration", "leg", "distance", "friction"}, name, "a slip");
       e.leg = yaml::as<std::string>(yaml::require(n, "leg", name), name, "leg", "a leg name");
-      const YAML::Node d = yaml::require(n, "distance", name);
-      if (!d.IsSequence() || d.size() != 2)
-        throw yaml::errorAt(d, name, ErrorKind::kBadValue, "'distance': expected [x, y] [m]");
-      e.distance_w_m = Vec3(yaml::asFiniteDouble(d[0], name, "distance"), yaml::asFiniteDouble(d[1], name, "distance"), 0.0);
+      if (n["friction"] && !n["distance"]) {
+        e.friction = yaml::asFiniteDouble(n["friction"], name, "friction");
+        if (e.friction == 0.0) throw yaml::errorAt(n["friction"], name, ErrorKind::kBadValue, "'friction' must be in [0.01, 0.5]");
+      } else {
+        const YAML::Node d = yaml::require(n, "distance", name);
+        if (!d.IsSequence() || d.size() != 2)
+          throw yaml::errorAt(d, name, ErrorKind::kBadValue, "'distance': expected [x, y] [m]");
+        e.distance_w_m = Vec3(yaml::asFiniteDouble(d[0], name, "distance"), yaml::asFiniteDouble(d[1], name, "distance"), 0.0);
+        if (n["friction"]) e.friction = yaml::asFiniteDouble(n["friction"], name, "friction");
+      }
+    } else if (kind_s == "lift") {
+      e.kind = EventKind::kLift;
+      e.duration_s = 0.5;
+      yaml::rejectUnknownKeys(n, {"kind", "t", "duration", "height"}, name, "a lift");
+      if (n["height"]) e.height_m = yaml::asFiniteDouble(n["height"], name, "height");
     } else {
-      throw yaml::errorAt(kind, name, ErrorKind::kBadValue, "unknown event kind '" + kind_s + "' (one of push, slip)");
+      throw yaml::errorAt(kind, name, ErrorKind::kBadValue, "unknown event kind '" + kind_s + "' (one of push, slip, lift)");
     }
     e.t_s = yaml::asFiniteDouble(yaml::require(n, "t", name), name, "t");
     if (n["duration"]) e.duration_s = yaml::asFiniteDouble(n["duration"], name, "duration");
@@ -150,7 +181,7 @@ std::vector<SimEvent> readEventSpec(const std::filesystem::path& file) {
 }
 
 EventSchedule::EventSchedule(std::vector<SimEvent> events, const std::vector<std::string>& leg_names)
-    : events_(std::move(events)) {
+    : events_(std::move(events)), lift_z0_(events_.size(), std::nan("")) {
   for (const SimEvent& e : events_) {
     if (const std::string p = eventProblem(e); !p.empty())
       throw InputError(ErrorKind::kBadOption, "<sim options>", 0, 0, std::string(eventKindName(e.kind)) + " event: " + p);
@@ -166,28 +197,71 @@ EventSchedule::EventSchedule(std::vector<SimEvent> events, const std::vector<std
     s.t_s = e.t_s;
     s.duration_s = e.duration_s;
     s.v_w = e.distance_w_m / e.duration_s;
+    s.friction = e.friction;
     slips_.push_back(s);
   }
 }
 
 bool EventSchedule::hasSlip() const { return !slips_.empty(); }
 
-Vec3 EventSchedule::baseForce_w(double t, double robot_mass_kg) const {
+namespace {
+
+/// smoothstep over [0, 1] of x (clamped) and its derivative in x.
+void smoothstep(double x, double& s, double& ds) {
+  if (x <= 0.0 || x >= 1.0) {
+    s = x <= 0.0 ? 0.0 : 1.0;
+    ds = 0.0;
+    return;
+  }
+  s = x * x * (3.0 - 2.0 * x);
+  ds = 6.0 * x * (1.0 - x);
+}
+
+}  // namespace
+
+Vec3 EventSchedule::baseForce_w(double t, double robot_mass_kg, double g_mps2, double z_w_m, double vz_w_mps) {
   Vec3 F = Vec3::Zero();
-  for (const SimEvent& e : events_)
+  for (std::size_t i = 0; i < events_.size(); ++i) {
+    const SimEvent& e = events_[i];
     if (e.kind == EventKind::kPush && t >= e.t_s && t < e.t_s + e.duration_s) F += robot_mass_kg * e.dv_w_mps / e.duration_s;
+    if (e.kind != EventKind::kLift || t < e.t_s || t >= e.t_s + e.duration_s + 2.0 * kLiftRampS) continue;
+    if (std::isnan(lift_z0_[i])) lift_z0_[i] = z_w_m;
+    // w = s: up over the first ramp, 1 over the hold, down over the second ramp.
+    const double tau = t - e.t_s, T = kLiftRampS;
+    double s = 1.0, ds = 0.0;
+    if (tau < T) {
+      smoothstep(tau / T, s, ds);
+      ds /= T;
+    } else if (tau >= T + e.duration_s) {
+      smoothstep((tau - T - e.duration_s) / T, s, ds);
+      s = 1.0 - s;
+      ds = -ds / T;
+    }
+    const double wn = 2.0 * std::numbers::pi * kLiftFreqHz, kp = wn * wn, kd = 2.0 * kLiftDamping * wn;
+    const double z_sp = lift_z0_[i] + e.height_m * s, dz_sp = e.height_m * ds;
+    F.z() += s * robot_mass_kg * (g_mps2 + kp * (z_sp - z_w_m) + kd * (dz_sp - vz_w_mps));
+  }
   return F;
+}
+
+bool EventSchedule::active(Slip& s, double t, bool in_contact) {
+  if (s.start < 0.0 && t >= s.t_s && in_contact && !s.was_in_contact) s.start = t;
+  s.was_in_contact = in_contact;
+  return s.start >= 0.0 && t < s.start + s.duration_s;
 }
 
 Vec3 EventSchedule::groundVelocity_w(int leg, double t, bool in_contact) {
   Vec3 v = Vec3::Zero();
-  for (Slip& s : slips_) {
-    if (s.leg != leg) continue;
-    if (s.start < 0.0 && t >= s.t_s && in_contact && !s.was_in_contact) s.start = t;
-    s.was_in_contact = in_contact;
-    if (s.start >= 0.0 && t < s.start + s.duration_s) v += s.v_w;
-  }
+  for (Slip& s : slips_)
+    if (s.leg == leg && active(s, t, in_contact)) v += s.v_w;
   return v;
+}
+
+double EventSchedule::patchFriction(int leg, double t, bool in_contact) {
+  double mu = std::nan("");
+  for (Slip& s : slips_)
+    if (s.leg == leg && active(s, t, in_contact) && s.friction > 0.0) mu = std::isnan(mu) ? s.friction : std::min(mu, s.friction);
+  return mu;
 }
 
 }  // namespace proprio::sim

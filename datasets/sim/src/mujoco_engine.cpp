@@ -315,6 +315,7 @@ class MujocoSimulator {
   int root_qpos_ = 0, root_dof_ = 0;  // the free joint's addresses
   int base_body_ = 0;                 // the free joint's body (pushes act on it, §13)
   std::unique_ptr<EventSchedule> events_;
+  std::vector<double> patch_mu_;  // per leg: a slip's patch friction now (NaN: none, §13)
   std::vector<MjLeg> legs_;
   std::vector<MjTile> tiles_;
   std::vector<mjtNum> qdd_ff_, tau_ff_;  // swing feed-forward: qdd_des per dof, M qdd_des
@@ -412,6 +413,7 @@ MujocoSimulator::MujocoSimulator(const SimOptions& o, std::shared_ptr<const Robo
   std::vector<std::string> leg_names;
   for (const Leg& leg : model_->legs()) leg_names.push_back(leg.name);
   events_ = std::make_unique<EventSchedule>(o.events, leg_names);
+  patch_mu_.assign(leg_names.size(), std::nan(""));
 }
 
 void MujocoSimulator::buildModel() {
@@ -759,6 +761,9 @@ void MujocoSimulator::contactLaws() {
       c.solref[1] = -Bs;
       c.friction[0] = c.friction[1] = g.friction;
     }
+    // A slip on a slippery patch (§13): the foot's contacts get the patch's friction.
+    if (const int leg = foot_of_geom_[static_cast<std::size_t>(foot)]; leg >= 0 && static_cast<std::size_t>(leg) < patch_mu_.size())
+      if (const double mu = patch_mu_[static_cast<std::size_t>(leg)]; !std::isnan(mu)) c.friction[0] = c.friction[1] = mu;
     if (kept != i) d->contact[kept] = c;
     ++kept;
   }
@@ -914,6 +919,9 @@ SimResult MujocoSimulator::run(const std::function<void(double)>& progress) {
     const double t_k = static_cast<double>(k) * kSampleDt;
     for (int j = 0; j < steps_per_sample_; ++j) {
       const double t = t_k + j * h_;
+      if (events_->hasSlip())  // the contact of the previous step (a touchdown starts the patch)
+        for (int l = 0; l < L_; ++l)
+          patch_mu_[static_cast<std::size_t>(l)] = events_->patchFriction(l, t, legs_[static_cast<std::size_t>(l)].F_ground.z() > 0.0);
       step1();
       stateFromMujoco();
       gaitStep(t);
@@ -922,7 +930,7 @@ SimResult MujocoSimulator::run(const std::function<void(double)>& progress) {
       tileForces();
       // A push (§13): the whole robot's mass times dv over the push, at the base body's centre of
       // mass (xfrc_applied: world frame, at the body's xipos).
-      const Vec3 F_push = events_->baseForce_w(t, M_);
+      const Vec3 F_push = events_->baseForce_w(t, M_, -m->opt.gravity[2], base_.p_w_b.z(), base_.v_w_b.z());
       for (int i = 0; i < 3; ++i) d->xfrc_applied[6 * base_body_ + i] = F_push[i];
       mj_step2(m, d);
       checkWarnings(t);

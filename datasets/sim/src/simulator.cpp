@@ -281,7 +281,7 @@ void HomeSimulator::contactDynamics(double t) {
     u_struct += (R_w_b.transpose() * s.F_ground).z();
   }
   // A push (§13): the whole robot's mass times dv over the push, at the trunk's centre of mass.
-  const Vec3 F_push = events_->baseForce_w(t, M_ + L_ * o_.foot_mass_kg);
+  const Vec3 F_push = events_->baseForce_w(t, M_ + L_ * o_.foot_mass_kg, -g_w_.z(), base_.p_w_b.z(), base_.v_w_b.z());
   F_tr += F_push;
   tau_o += (R_w_b * c_b_).cross(F_push);
   const Vec3 F_b = R_w_b.transpose() * F_tr;
@@ -646,8 +646,11 @@ void SimOptions::validate() const {
   for (const SimEvent& e : events) {
     if (const std::string p = eventProblem(e); !p.empty()) badOption(std::string(eventKindName(e.kind)) + " event: " + p);
     if (e.t_s >= duration_s) badOption(std::string(eventKindName(e.kind)) + " event at t = " + std::to_string(e.t_s) + " s starts after the log's end");
-    if (e.kind == EventKind::kSlip && engine == Engine::kMujoco)
-      badOption("slip events are simulated by the home engine only (MuJoCo's ground is one static geometry)");
+    if (e.kind == EventKind::kSlip && e.friction == 0.0 && engine == Engine::kMujoco)
+      badOption("slip events with 'distance' (a sliding ground) are simulated by the home engine only (MuJoCo's ground is one "
+                "static geometry); on MuJoCo use 'friction' (a slippery patch)");
+    if (e.kind == EventKind::kSlip && e.friction != 0.0 && engine == Engine::kHome)
+      badOption("slip events with 'friction' (a slippery patch) are simulated by MuJoCo only; on the home engine use 'distance'");
   }
   positive(step_frequency_hz, "step_frequency_hz");
   if (step_frequency_hz > 4.0) badOption("step_frequency_hz must be at most 4 Hz");
