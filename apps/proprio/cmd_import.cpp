@@ -1,11 +1,13 @@
 // proprio import bag BAG --map MAP.yaml --out DIR [--robot NAME|robot.yaml]
-// proprio import iit DIR --out OUT [--robot hyq] [--imu kvh1775|gx5] [--terrain ...] [--vicon-rate HZ] [--vicon-offset S]
+// proprio import iit DIR --out OUT [--robot hyq] [--imu NAME] [--terrain ...] [--gt-velocity none|world|body]
+//                    [--vicon-rate HZ] [--vicon-offset S]
 //
 // import bag converts a ROS1 bag into a dataset folder by a map (datasets/bag/README.md, "Import
 // a bag"): proprio::bag::parseImportMap, importBag, writeImport. Prints per stream the topic,
 // messages, rows, duplicates dropped, messages sorted, rate, span and gaps (also in
-// DIR/import.json). import iit reads a folder of the IIT DLS layout (sensors.csv, vicon.csv;
-// datasets/IIT.md): proprio::data::readIit, writeDataset. Any problem is an InputError (exit code
+// DIR/import.json). import iit reads a folder of an IIT layout, told by its files (datasets/IIT.md):
+// the state-estimation benchmark's sensor_data.csv + groundtruth.csv (readIitBenchmark) or the DLS
+// dataset's sensors.csv + vicon.csv (readIit); then writeDataset. Any problem is an InputError (exit code
 // 2) and nothing is written to the output folder.
 #include <algorithm>
 #include <cstdio>
@@ -74,14 +76,28 @@ void runImportBag(const ImportBagArgs& a) {
 struct ImportIitArgs {
   std::string dir;
   std::string out;
+  std::string imu;  ///< empty: the layout's default (DLS kvh1775, benchmark the base frame)
   proprio::data::IitImportOptions options;
+  proprio::data::IitBenchmarkImportOptions bench;
+  bool vicon_given = false;      ///< --vicon-rate or --vicon-offset given (DLS only)
+  bool velocity_given = false;   ///< --gt-velocity given (benchmark only)
 };
 
-void runImportIit(const ImportIitArgs& a) {
+void writeImported(const proprio::data::Dataset& ds, const std::string& out) {
+  if (fs::exists(out) && !fs::is_directory(out))
+    throw proprio::InputError(proprio::ErrorKind::kIo, out, 0, 0, "exists and is not a folder: the output of proprio import iit is a dataset folder");
+  proprio::data::writeDataset(ds, out);
+}
+
+void runImportIitDls(ImportIitArgs a) {
+  if (a.velocity_given)
+    throw proprio::InputError(proprio::ErrorKind::kBadOption, "--gt-velocity", 0, 0,
+                              "only for the benchmark layout (sensor_data.csv); " + a.dir + " is the DLS layout (sensors.csv)");
+  a.options.imu = a.imu.empty() ? "kvh1775" : a.imu;
+  a.options.robot = a.bench.robot;
+  a.options.terrain = a.bench.terrain;
   const proprio::data::Dataset ds = proprio::data::readIit(a.dir, a.options);
-  if (fs::exists(a.out) && !fs::is_directory(a.out))
-    throw proprio::InputError(proprio::ErrorKind::kIo, a.out, 0, 0, "exists and is not a folder: the output of proprio import iit is a dataset folder");
-  proprio::data::writeDataset(ds, a.out);
+  writeImported(ds, a.out);
   const auto& t = ds.imu.t;
   std::printf("imported %s (IIT DLS layout, robot %s, IMU %s): %zu sensor rows, t = %.6f .. %.6f s", a.dir.c_str(),
               a.options.robot.c_str(), a.options.imu.c_str(), t.size(), t.front(), t.back());
@@ -94,7 +110,37 @@ void runImportIit(const ImportIitArgs& a) {
   std::printf("  wrote %s\n", a.out.c_str());
 }
 
-PROPRIO_COMMAND({"import", "Convert a recording into a dataset folder (import bag: a ROS1 bag, by a map; import iit: the IIT DLS CSV layout)", 16, [](CLI::App& sub) {
+void runImportIitBenchmark(ImportIitArgs a) {
+  if (a.vicon_given)
+    throw proprio::InputError(proprio::ErrorKind::kBadOption, a.options.vicon_offset_s != 0.0 ? "--vicon-offset" : "--vicon-rate", 0, 0,
+                              "only for the DLS layout (sensors.csv, vicon.csv); " + a.dir + " is the benchmark layout (sensor_data.csv)");
+  a.bench.imu = a.imu;
+  const proprio::data::Dataset ds = proprio::data::readIitBenchmark(a.dir, a.bench);
+  writeImported(ds, a.out);
+  const auto& t = ds.imu.t;
+  std::printf("imported %s (IIT state-estimation benchmark layout, robot %s, IMU %s): %zu sensor rows, t = %.6f .. %.6f s", a.dir.c_str(),
+              a.bench.robot.c_str(), a.imu.empty() ? "in the base frame" : a.imu.c_str(), t.size(), t.front(), t.back());
+  if (ds.groundtruth)
+    std::printf(", %zu ground-truth rows\n", ds.groundtruth->size());
+  else
+    std::printf(", no groundtruth.csv\n");
+  for (const auto& [key, value] : ds.meta.source)
+    if (key != "generator") std::printf("  %s: %s\n", key.c_str(), value.c_str());
+  std::printf("  wrote %s\n", a.out.c_str());
+  std::printf("  hint: joints.csv has no torques, so run with the given contact flags: proprio run --dataset %s --config FILE, "
+              "FILE setting per estimator contact.source: given (e.g. \"filter:\\n  contact:\\n    source: given\")\n",
+              a.out.c_str());
+}
+
+void runImportIit(const ImportIitArgs& a) {
+  a.bench.validate();
+  if (proprio::data::detectIitLayout(a.dir) == proprio::data::IitLayout::kBenchmark)
+    runImportIitBenchmark(a);
+  else
+    runImportIitDls(a);
+}
+
+PROPRIO_COMMAND({"import", "Convert a recording into a dataset folder (import bag: a ROS1 bag, by a map; import iit: the IIT benchmark or DLS CSV layouts)", 16, [](CLI::App& sub) {
                    sub.require_subcommand(1);
                    CLI::App* bag = sub.add_subcommand("bag", "A ROS1 bag into a dataset folder, by a map (datasets/bag/README.md)");
                    auto a = std::make_shared<ImportBagArgs>();
@@ -104,16 +150,21 @@ PROPRIO_COMMAND({"import", "Convert a recording into a dataset folder (import ba
                    bag->add_option("--robot", a->robot, "Overrides the map's robot: a shipped robot's name or a robot.yaml");
                    bag->callback([a] { runImportBag(*a); });
 
-                   CLI::App* iit = sub.add_subcommand("iit", "A folder of the IIT DLS layout (sensors.csv, vicon.csv) into a dataset folder (datasets/IIT.md)");
+                   CLI::App* iit = sub.add_subcommand("iit", "A folder of an IIT layout into a dataset folder (datasets/IIT.md): the state-estimation benchmark (sensor_data.csv, groundtruth.csv) or the DLS dataset (sensors.csv, vicon.csv), told by the files");
                    auto b = std::make_shared<ImportIitArgs>();
-                   iit->add_option("DIR", b->dir, "A DLS sequence folder: sensors.csv (with its header) and optionally vicon.csv")->required();
+                   iit->add_option("DIR", b->dir, "An IIT folder: sensor_data.csv (+ groundtruth.csv), or sensors.csv (with its header, + vicon.csv)")->required();
                    iit->add_option("--out", b->out, "Dataset folder to write")->required();
-                   iit->add_option("--robot", b->options.robot, "A shipped robot with HyQ's joints")->capture_default_str();
-                   iit->add_option("--imu", b->options.imu, "The log's IMU to import: kvh1775 (columns B2_*) or gx5 (columns B_*)")->capture_default_str();
-                   iit->add_option("--terrain", b->options.terrain, "meta.yaml terrain label: rigid, soft or mixed (the files do not say)")->capture_default_str();
-                   iit->add_option("--vicon-rate", b->options.vicon_rate_hz, "vicon.csv rate [Hz] (it has no time column)")->capture_default_str();
-                   iit->add_option("--vicon-offset", b->options.vicon_offset_s, "vicon.csv row 0 at the first sensors.csv time + this [s]")->capture_default_str();
-                   iit->callback([b] { runImportIit(*b); });
+                   iit->add_option("--robot", b->bench.robot, "A shipped robot with joints <leg>_<haa|hfe|kfe>_joint for the layout's LF..RH HAA..KFE")->capture_default_str();
+                   iit->add_option("--imu", b->imu, "The IMU mount: a robot IMU name (DLS: kvh1775 (B2_*, default) or gx5 (B_*)); benchmark default: the base frame");
+                   iit->add_option("--terrain", b->bench.terrain, "meta.yaml terrain label: rigid, soft or mixed (the files do not say)")->capture_default_str();
+                   iit->add_option("--gt-velocity", b->bench.gt_velocity, "benchmark groundtruth.csv vx,vy,vz: none (not imported), world or body (their frame is not documented)")->capture_default_str();
+                   iit->add_option("--vicon-rate", b->options.vicon_rate_hz, "DLS vicon.csv rate [Hz] (it has no time column)")->capture_default_str();
+                   iit->add_option("--vicon-offset", b->options.vicon_offset_s, "DLS vicon.csv row 0 at the first sensors.csv time + this [s]")->capture_default_str();
+                   iit->callback([b, iit] {
+                     b->vicon_given = iit->count("--vicon-rate") + iit->count("--vicon-offset") > 0;
+                     b->velocity_given = iit->count("--gt-velocity") > 0;
+                     runImportIit(*b);
+                   });
                  }});
 
 }  // namespace

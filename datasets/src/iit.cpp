@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <numbers>
 #include <sstream>
 #include <string_view>
@@ -482,6 +483,368 @@ std::vector<std::string> writeIit(const Dataset& ds, const fs::path& dir, const 
   notes.push_back("not written (proprio has no such data): real_time, TIME_MOTOR_r, the other IMU, the IMU-1 quaternion B_Q_*, "
                   "the encoder counts _rel_enc/_abs_enc, imu_time_stamp1/2");
   if (ds.contacts) notes.push_back("contacts.csv not exported: the DLS layout has no contact columns");
+  return notes;
+}
+
+// --- the benchmark layout (iit-DLSLab/state_estimation_benchmark) -----------------------------
+
+namespace {
+
+constexpr int kBenchSensorCols = 35;
+constexpr int kBenchGtCols = 11;
+
+/// The benchmark's sensor_data.csv columns (the names of proprio's header line; their reader
+/// reads by position).
+const std::vector<std::string>& benchSensorColumns() {
+  static const std::vector<std::string> cols = [] {
+    std::vector<std::string> c{"timestamp", "imu_wx", "imu_wy", "imu_wz", "imu_ax", "imu_ay", "imu_az"};
+    for (const char* pre : {"q_", "dq_"})
+      for (int k = 0; k < kLayoutJoints; ++k) c.push_back(pre + layoutJoint(k));
+    for (const char* leg : kIitLegs) c.push_back(std::string("contact_") + leg);
+    return c;
+  }();
+  return cols;
+}
+const std::vector<std::string>& benchGtColumns() {
+  static const std::vector<std::string> cols{"timestamp", "px", "py", "pz", "qx", "qy", "qz", "qw", "vx", "vy", "vz"};
+  return cols;
+}
+
+/// A benchmark CSV file (optional header line, `columns.size()` numbers per row) parsed with
+/// proprio's CSV rules and `timestamp` strictly increasing; errors at the file's own lines and
+/// columns. *had_header tells whether line 1 was a header (skipped, as their reader does).
+CsvFile readBenchCsv(const fs::path& path, const std::vector<std::string>& columns, bool* had_header) {
+  std::string bom;
+  const std::string first = firstLine(path, &bom);
+  std::string text = slurp(path);
+  const std::string display = path.string();
+  if (text.empty()) throw InputError(ErrorKind::kEmptyFile, display, 1, 1, "empty file: expected rows of " + std::to_string(columns.size()) + " numbers");
+  text.erase(0, bom.size());
+  // A header: a first line with a field that is not a number (their reader: a line with letters).
+  bool header = false;
+  int nfields = 1;
+  {
+    std::size_t b = 0;
+    for (;;) {
+      const std::size_t e = first.find(',', b);
+      std::string_view f(first.data() + b, (e == std::string::npos ? first.size() : e) - b);
+      while (!f.empty() && (f.front() == ' ' || f.front() == '\t')) f.remove_prefix(1);
+      while (!f.empty() && (f.back() == ' ' || f.back() == '\t')) f.remove_suffix(1);
+      if (!parsesAsNumber(f)) header = true;
+      if (e == std::string::npos) break;
+      ++nfields;
+      b = e + 1;
+    }
+  }
+  *had_header = header;
+  std::string names;
+  for (const auto& c : columns) names += (names.empty() ? "" : ",") + c;
+  if (header) {
+    if (nfields != static_cast<int>(columns.size()))
+      throw InputError(ErrorKind::kFieldCount, display, 1, 1,
+                       "the header line has " + std::to_string(nfields) + " fields, expected " + std::to_string(columns.size()) + " (" +
+                           names + ")");
+    const std::size_t nl = text.find('\n');
+    text = names + (nl == std::string::npos ? std::string("\n") : text.substr(nl));
+    CsvFile csv = CsvFile::fromString(std::move(text), display);
+    csv.parseRows(0);
+    return csv;
+  }
+  try {
+    CsvFile csv = CsvFile::fromString(names + "\n" + text, display);
+    csv.parseRows(0);
+    return csv;
+  } catch (const InputError& e) {
+    if (e.line() < 2) throw;
+    const int line = e.line() - 1;
+    const int column = e.column() + (line == 1 ? static_cast<int>(bom.size()) : 0);
+    throw InputError(e.kind(), display, line, column, e.message());
+  }
+}
+
+/// The 1-based byte column of field `field` (0-based) on 1-based line `line` of `path`.
+int fieldColumn(const fs::path& path, int line, int field) {
+  std::ifstream in(path, std::ios::binary);
+  std::string l;
+  for (int i = 0; i < line && std::getline(in, l); ++i) {
+  }
+  int col = 1 + (line == 1 && l.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0);
+  for (std::size_t i = static_cast<std::size_t>(col - 1); i < l.size() && field > 0; ++i, ++col)
+    if (l[i] == ',') --field;
+  return field == 0 ? col : 1;
+}
+
+/// The robot leg holding joint index j.
+int legOfJoint(const RobotModel& robot, int j) {
+  for (int l = 0; l < robot.numLegs(); ++l)
+    if (j >= robot.leg(l).first_joint && j < robot.leg(l).first_joint + robot.leg(l).dof) return l;
+  return -1;
+}
+
+/// Per layout leg (LF, RF, LH, RH), the robot leg of its HAA joint.
+std::array<int, 4> legMap(const RobotModel& robot, const std::array<int, kLayoutJoints>& jmap, const std::string& who) {
+  std::array<int, 4> legs{};
+  for (int l = 0; l < 4; ++l) {
+    legs[static_cast<std::size_t>(l)] = legOfJoint(robot, jmap[static_cast<std::size_t>(3 * l)]);
+    if (legs[static_cast<std::size_t>(l)] < 0)
+      throw InputError(ErrorKind::kBadRobot, who, 0, 0, "robot '" + robot.name() + "': joint " + robotJoint(3 * l) + " is on no leg");
+  }
+  return legs;
+}
+
+/// InputError at joints.csv unless the IMU and the joints have the same time stamps.
+void requireSameTimes(const Dataset& ds, const char* layout_file) {
+  const ImuStream& imu = ds.imu;
+  const JointStream& joints = ds.joints;
+  const fs::path joints_file = ds.dir / "joints.csv";
+  if (imu.size() == 0) throw InputError(ErrorKind::kEmptyFile, (ds.dir / "imu.csv").string(), 0, 0, "no IMU samples");
+  for (std::size_t k = 0; k < std::max(imu.size(), joints.size()); ++k) {
+    if (k >= imu.size() || k >= joints.size() || imu.t[k] != joints.t[k]) {
+      auto at = [k](const std::vector<double>& t) {
+        if (k >= t.size()) return std::string("no row");
+        char b[40];
+        std::snprintf(b, sizeof b, "t = %.9g s", t[k]);
+        return std::string(b);
+      };
+      const std::string what = "row " + std::to_string(k + 1) + ": imu.csv has " + at(imu.t) + ", joints.csv " + at(joints.t);
+      const bool in_joints = k < joints.size();
+      throw InputError(ErrorKind::kBadValue, joints_file.string(), in_joints ? static_cast<int>(k) + 2 : 0, in_joints ? 1 : 0,
+                       what + ": " + layout_file + " has one time column, so the IMU and the joints must be sampled at the same "
+                                                   "time stamps (resample the log first)");
+    }
+  }
+}
+
+}  // namespace
+
+IitLayout detectIitLayout(const fs::path& dir) {
+  if (!fs::is_directory(dir))
+    throw InputError(ErrorKind::kIo, dir.string(), 0, 0,
+                     "not a folder (an IIT folder holds sensor_data.csv (the benchmark layout) or sensors.csv (the DLS layout))");
+  const bool bench = fs::exists(dir / "sensor_data.csv"), dls = fs::exists(dir / "sensors.csv");
+  if (bench && dls)
+    throw InputError(ErrorKind::kIo, dir.string(), 0, 0,
+                     "holds both sensor_data.csv (the benchmark layout) and sensors.csv (the DLS layout): which one to import is ambiguous");
+  if (bench) return IitLayout::kBenchmark;
+  if (dls) return IitLayout::kDls;
+  throw InputError(ErrorKind::kIo, (dir / "sensors.csv").string(), 0, 0,
+                   "no such file (an IIT folder holds sensor_data.csv (the benchmark layout) or sensors.csv and optionally vicon.csv "
+                   "(the DLS layout))");
+}
+
+void IitBenchmarkImportOptions::validate() const {
+  if (terrain != "rigid" && terrain != "soft" && terrain != "mixed")
+    throw InputError(ErrorKind::kBadOption, "--terrain", 0, 0, "'" + terrain + "': expected rigid, soft or mixed");
+  if (gt_velocity != "none" && gt_velocity != "world" && gt_velocity != "body")
+    throw InputError(ErrorKind::kBadOption, "--gt-velocity", 0, 0, "'" + gt_velocity + "': expected none, world or body");
+}
+
+Dataset readIitBenchmark(const fs::path& dir, const IitBenchmarkImportOptions& o) {
+  o.validate();
+  const std::shared_ptr<const RobotModel> robot = shippedRobot(o.robot);
+  const std::array<int, kLayoutJoints> jmap = jointMap(*robot, "--robot");
+  const std::array<int, 4> lmap = legMap(*robot, jmap, "--robot");
+  const ImuMount* mount = nullptr;
+  if (!o.imu.empty()) {
+    mount = robot->imu(o.imu);
+    if (mount == nullptr)
+      throw InputError(ErrorKind::kBadRobot, "--imu", 0, 0, "robot '" + robot->name() + "' has no IMU '" + o.imu + "'");
+  }
+  if (!fs::is_directory(dir)) throw InputError(ErrorKind::kIo, dir.string(), 0, 0, "not a folder (a benchmark folder holds sensor_data.csv)");
+  const fs::path sensors_path = dir / "sensor_data.csv";
+  if (!fs::is_regular_file(sensors_path)) throw InputError(ErrorKind::kIo, sensors_path.string(), 0, 0, "no such file");
+
+  bool sensors_header = false;
+  const CsvFile csv = readBenchCsv(sensors_path, benchSensorColumns(), &sensors_header);
+  const std::size_t n = csv.rows();
+  if (n == 0) throw InputError(ErrorKind::kEmptyFile, sensors_path.string(), 1, 1, "no data rows");
+  Dataset ds;
+  ds.robot = robot;
+  const auto nj = static_cast<Eigen::Index>(robot->numJoints());
+  const auto nn = static_cast<Eigen::Index>(n);
+  ImuStream& imu = ds.imu;
+  JointStream& joints = ds.joints;
+  imu.t.resize(n);
+  imu.gyro.resize(n);
+  imu.acc.resize(n);
+  joints.q = Eigen::MatrixXd::Zero(nj, nn);
+  joints.qd = Eigen::MatrixXd::Zero(nj, nn);
+  joints.tau = Eigen::MatrixXd::Zero(nj, nn);
+  joints.has_tau = false;
+  FeetStream feet;
+  feet.has_contact = true;
+  feet.contact = Eigen::MatrixXd::Zero(robot->numLegs(), nn);
+  for (std::size_t r = 0; r < n; ++r) {
+    const auto c = static_cast<Eigen::Index>(r);
+    imu.t[r] = csv.value(r, 0);
+    imu.gyro[r] = Vec3(csv.value(r, 1), csv.value(r, 2), csv.value(r, 3));
+    imu.acc[r] = Vec3(csv.value(r, 4), csv.value(r, 5), csv.value(r, 6));
+    for (int k = 0; k < kLayoutJoints; ++k) {
+      const int j = jmap[static_cast<std::size_t>(k)];
+      joints.q(j, c) = csv.value(r, 7 + k);
+      joints.qd(j, c) = csv.value(r, 19 + k);
+    }
+    for (int l = 0; l < 4; ++l) feet.contact(lmap[static_cast<std::size_t>(l)], c) = csv.value(r, 31 + l) > 0.5 ? 1.0 : 0.0;
+  }
+  {
+    // The unit check names the file's own line: the parsed text has a header line either way.
+    const int shift = sensors_header ? 0 : 1;
+    try {
+      detail::checkTimeUnit(imu.t.data(), n, csv, 0);
+    } catch (const InputError& e) {
+      throw InputError(e.kind(), e.file(), e.line() - shift, e.column(), e.message());
+    }
+  }
+  joints.t = imu.t;
+  feet.t = imu.t;
+  ds.feet = std::move(feet);
+
+  const fs::path gt_path = dir / "groundtruth.csv";
+  const bool have_gt = fs::exists(gt_path);
+  bool gt_header = false;
+  if (have_gt) {
+    const CsvFile g = readBenchCsv(gt_path, benchGtColumns(), &gt_header);
+    const int shift = gt_header ? 0 : 1;
+    const std::size_t m = g.rows();
+    GroundTruthStream gt;
+    gt.t.resize(m);
+    gt.p_w_b.resize(m);
+    gt.q_w_b.resize(m);
+    if (o.gt_velocity != "none") gt.v_w_b.resize(m);
+    for (std::size_t k = 0; k < m; ++k) {
+      gt.t[k] = g.value(k, 0);
+      gt.p_w_b[k] = Vec3(g.value(k, 1), g.value(k, 2), g.value(k, 3));
+      Quat q(g.value(k, 7), g.value(k, 4), g.value(k, 5), g.value(k, 6));  // w, x, y, z
+      const double norm = q.norm();
+      if (!(std::abs(norm - 1.0) <= 1e-3)) {
+        const int line = g.lineOfRow(k) - shift;
+        char buf[120];
+        std::snprintf(buf, sizeof buf, "the quaternion qx, qy, qz, qw has norm %.6g, expected 1 (within 1e-3)", norm);
+        throw InputError(ErrorKind::kBadValue, gt_path.string(), line, fieldColumn(gt_path, line, 4), buf);
+      }
+      q.normalize();
+      gt.q_w_b[k] = q;
+      if (o.gt_velocity != "none") {
+        const Vec3 v(g.value(k, 8), g.value(k, 9), g.value(k, 10));
+        gt.v_w_b[k] = o.gt_velocity == "world" ? v : Vec3(rotationFromQuaternion(q) * v);
+      }
+    }
+    if (m > 0) {
+      try {
+        detail::checkTimeUnit(gt.t.data(), m, g, 0);
+      } catch (const InputError& e) {
+        throw InputError(e.kind(), e.file(), e.line() - shift, e.column(), e.message());
+      }
+    }
+    ds.groundtruth = std::move(gt);
+  }
+
+  DatasetMeta& meta = ds.meta;
+  meta.robot = o.robot;
+  if (mount != nullptr) {
+    meta.imu_name = mount->name;
+    meta.p_b_imu = mount->p_b_imu;
+    meta.R_b_imu = mount->R_b_imu;
+    meta.q_b_imu_as_read = quaternionFromRotation(mount->R_b_imu);
+  } else {
+    meta.imu_name = "base";
+  }
+  meta.terrain = o.terrain;
+  meta.description = "imported from the IIT state-estimation benchmark layout (" + sensors_path.string() + ")";
+  meta.source = {{"generator", "proprio import iit"},
+                 {"layout", "IIT DLS state-estimation benchmark (sensor_data.csv, groundtruth.csv)"},
+                 {"sensors", sensors_path.string() + (sensors_header ? " (header line skipped)" : " (no header line)")},
+                 {"imu", mount != nullptr ? "at the robot's " + mount->name + " mount (--imu)"
+                                          : std::string("assumed in the base frame (identity rotation, zero offset; --imu NAME for a robot's mount)")},
+                 {"torque", "none (the layout has no torques; joints.csv without .tau)"},
+                 {"contact", "feet.csv <leg>.contact from the layout's contact flags (a value > 0.5 is contact)"}};
+  if (have_gt)
+    meta.source.emplace_back("groundtruth", gt_path.string() + ": pose; velocity " +
+                                                (o.gt_velocity == "none" ? std::string("not imported (its frame is not documented; --gt-velocity world|body)")
+                                                                         : "taken as in the " + o.gt_velocity + " frame (--gt-velocity)"));
+  else
+    meta.source.emplace_back("groundtruth", "none (no groundtruth.csv)");
+  return ds;
+}
+
+std::vector<std::string> writeIitBenchmark(const Dataset& ds, const fs::path& dir) {
+  const fs::path meta_file = ds.dir / "meta.yaml";
+  const std::shared_ptr<const RobotModel> robot = ds.robot ? ds.robot : loadRobotForMeta(ds.meta, ds.dir);
+  const std::array<int, kLayoutJoints> jmap = jointMap(*robot, meta_file.string());
+  const std::array<int, 4> lmap = legMap(*robot, jmap, meta_file.string());
+  requireSameTimes(ds, "sensor_data.csv");
+  const ImuStream& imu = ds.imu;
+  const JointStream& joints = ds.joints;
+  std::vector<std::string> notes;
+
+  // Contact flags per IMU row: feet.csv's .contact, else contacts.csv (truth); the latest row at
+  // or before the row's time.
+  const std::vector<double>* ct = nullptr;
+  std::function<double(int, std::size_t)> flag;
+  fs::path contact_file;
+  if (ds.feet && ds.feet->has_contact) {
+    ct = &ds.feet->t;
+    flag = [&ds](int leg, std::size_t k) { return ds.feet->contact(leg, static_cast<Eigen::Index>(k)); };
+    contact_file = ds.dir / "feet.csv";
+    notes.push_back("contact flags from feet.csv <leg>.contact");
+  } else if (ds.contacts) {
+    ct = &ds.contacts->t;
+    flag = [&ds](int leg, std::size_t k) { return static_cast<double>(ds.contacts->contact(leg, static_cast<Eigen::Index>(k))); };
+    contact_file = ds.dir / "contacts.csv";
+    notes.push_back("contact flags from contacts.csv (the true contacts: the dataset has no feet.csv <leg>.contact)");
+  } else {
+    throw InputError(ErrorKind::kIo, (ds.dir / "feet.csv").string(), 0, 0,
+                     "no contact flags: the benchmark's sensor_data.csv needs one per leg and row, from feet.csv <leg>.contact or "
+                     "contacts.csv, and the dataset has neither");
+  }
+  if (ct->empty() || (*ct)[0] > imu.t.front())
+    throw InputError(ErrorKind::kBadValue, contact_file.string(), ct->empty() ? 0 : 2, ct->empty() ? 0 : 1,
+                     "no contact flag at or before the first IMU time: every row of sensor_data.csv needs one");
+
+  if (fs::exists(dir) && !fs::is_directory(dir))
+    throw InputError(ErrorKind::kIo, dir.string(), 0, 0, "exists and is not a folder: proprio export iit writes a folder");
+  StagedDirectory staged(dir);
+  {
+    CsvWriter w((dir / "sensor_data.csv").string(), imu.size() * 420);
+    w.header(benchSensorColumns());
+    std::size_t k = 0;
+    for (std::size_t r = 0; r < imu.size(); ++r) {
+      const auto c = static_cast<Eigen::Index>(r);
+      while (k + 1 < ct->size() && (*ct)[k + 1] <= imu.t[r]) ++k;
+      w.field(imu.t[r]);
+      for (int a = 0; a < 3; ++a) w.field(imu.gyro[r][a]);
+      for (int a = 0; a < 3; ++a) w.field(imu.acc[r][a]);
+      for (int q = 0; q < kLayoutJoints; ++q) w.field(joints.q(jmap[static_cast<std::size_t>(q)], c));
+      for (int q = 0; q < kLayoutJoints; ++q) w.field(joints.qd(jmap[static_cast<std::size_t>(q)], c));
+      for (int l = 0; l < 4; ++l) w.field(static_cast<long long>(flag(lmap[static_cast<std::size_t>(l)], k) > 0.5 ? 1 : 0));
+      w.endRow();
+    }
+    detail::AtomicFileWriter f(staged.path() / "sensor_data.csv", dir / "sensor_data.csv");
+    f.commit(w);
+  }
+  const std::optional<GroundTruthStream>& gt = ds.groundtruth;
+  if (gt && gt->hasVelocity()) {
+    CsvWriter w((dir / "groundtruth.csv").string(), gt->size() * 220);
+    w.header(benchGtColumns());
+    for (std::size_t k = 0; k < gt->size(); ++k) {
+      w.field(gt->t[k]);
+      for (int a = 0; a < 3; ++a) w.field(gt->p_w_b[k][a]);
+      const Quat& q = gt->q_w_b[k];
+      for (double v : {q.x(), q.y(), q.z(), q.w()}) w.field(v);
+      for (int a = 0; a < 3; ++a) w.field(gt->v_w_b[k][a]);
+      w.endRow();
+    }
+    detail::AtomicFileWriter f(staged.path() / "groundtruth.csv", dir / "groundtruth.csv");
+    f.commit(w);
+    notes.push_back("groundtruth.csv velocity in the world frame");
+  } else if (gt) {
+    notes.push_back("no groundtruth.csv: the ground truth has no velocity, which the layout's groundtruth.csv requires");
+  } else {
+    notes.push_back("no groundtruth.csv: the dataset has no ground truth");
+  }
+  staged.commit();
+  if (joints.has_tau) notes.push_back("joint torques not exported: the layout has no torque columns");
+  if (ds.feet && ds.feet->has_force) notes.push_back("feet.csv <leg>.force not exported: the layout has no foot force columns");
   return notes;
 }
 

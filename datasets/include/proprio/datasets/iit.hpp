@@ -74,4 +74,40 @@ std::vector<std::string> writeIit(const Dataset& dataset, const std::filesystem:
 void iitViconPose(const double row[6], Vec3& p_w_b, Quat& q_w_b);
 void iitViconRow(const Vec3& p_w_b, const Quat& q_w_b, double row[6]);
 
+// --- The IIT DLS state-estimation benchmark layout -------------------------------------------
+// The layout the IIT estimators read in iit-DLSLab/state_estimation_benchmark (README "Data
+// format", common/src/benchmark/DatasetIO.cpp): `sensor_data.csv`, 35 columns per row
+// (timestamp, imu_wx..wz, imu_ax..az, the 12 q, the 12 dq in the order LF_HAA .. RH_KFE, the 4
+// contact flags LF, RF, LH, RH), and `groundtruth.csv`, 11 columns (timestamp, px, py, pz, qx, qy,
+// qz, qw, vx, vy, vz). A first line with letters is a header and skipped, as their reader does. No
+// torques. datasets/IIT.md "The benchmark layout" says what is assumed.
+
+enum class IitLayout { kDls, kBenchmark };
+/// The layout of folder `dir` by its files: sensor_data.csv = benchmark, sensors.csv = DLS.
+/// InputError(kIo) when it is not a folder, has neither file, or has both.
+IitLayout detectIitLayout(const std::filesystem::path& dir);
+
+struct IitBenchmarkImportOptions {
+  std::string robot = "hyq";  ///< a shipped robot whose joints include <leg>_<jnt>_joint for the layout's twelve
+  /// The IMU mount: empty = the base frame (identity rotation, zero offset: the benchmark's IMU
+  /// readings are taken as in the base frame); else the robot's IMU of that name.
+  std::string imu;
+  std::string terrain = "rigid";
+  /// groundtruth.csv's vx, vy, vz: "none" (not imported: their frame is not documented), "world"
+  /// or "body" (rotated into the world by the row's orientation).
+  std::string gt_velocity = "none";
+  void validate() const;
+};
+
+/// Reads DIR/sensor_data.csv (and DIR/groundtruth.csv when present): imu.csv, joints.csv (q, qd,
+/// no tau), feet.csv (`<leg>.contact`: a flag > 0.5 is contact, as their reader), groundtruth.csv.
+/// Strict: file:line:column errors, strictly increasing timestamps in seconds, unit quaternions.
+Dataset readIitBenchmark(const std::filesystem::path& dir, const IitBenchmarkImportOptions& options = {});
+
+/// Writes `dataset` in the benchmark layout to `dir`, atomically: sensor_data.csv with a header
+/// line, contact flags from feet.csv's .contact, else contacts.csv (truth), else refused;
+/// groundtruth.csv (velocity in the world frame) when the ground truth has a velocity. Returns
+/// notes on what was left out.
+std::vector<std::string> writeIitBenchmark(const Dataset& dataset, const std::filesystem::path& dir);
+
 }  // namespace proprio::data
