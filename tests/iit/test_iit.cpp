@@ -170,7 +170,7 @@ class IitCli : public ::testing::Test {
     int code = -1;
     std::string log = cli("simulate --terrain rigid --duration 5 --seed 4 --out " + sim().string(), code);
     ASSERT_EQ(code, 0) << log;
-    log = cli("export iit " + sim().string() + " --out " + exported().string(), code);
+    log = cli("export iit " + sim().string() + " --layout dls --out " + exported().string(), code);
     ASSERT_EQ(code, 0) << log;
     export_log_ = log;
   }
@@ -263,7 +263,7 @@ TEST_F(IitCli, ImportGivesTheSameValuesAndRunWorks) {
 
   // Exported again, the files are the same bytes.
   const fs::path again = tmp_.path() / "again";
-  log = cli("export iit " + out.string() + " --out " + again.string(), code);
+  log = cli("export iit " + out.string() + " --layout dls --out " + again.string(), code);
   ASSERT_EQ(code, 0) << log;
   EXPECT_EQ(slurp(again / "sensors.csv"), slurp(exported() / "sensors.csv"));
   const auto v1 = splitLines(slurp(again / "vicon.csv")), v0 = splitLines(slurp(exported() / "vicon.csv"));
@@ -490,7 +490,7 @@ TEST_F(IitCli, ExportRefusesWhatTheLayoutCannotCarry) {
     std::string log = cli("validate " + d.string(), code);
     ASSERT_EQ(code, 0) << log;  // a valid dataset, only not exportable
     const fs::path out = tmp_.path() / "sub" / "out";
-    log = cli("export iit " + d.string() + " --out " + out.string(), code);
+    log = cli("export iit " + d.string() + " --layout dls --out " + out.string(), code);
     EXPECT_EQ(code, 2) << log;
     for (const auto& t : texts[i]) EXPECT_NE(log.find(t), std::string::npos) << "want: " << t << "\ngot: " << log;
     expectNoTemporaryPath(log, out);
@@ -499,15 +499,241 @@ TEST_F(IitCli, ExportRefusesWhatTheLayoutCannotCarry) {
   // Ground truth at another rate exports with that rate.
   const fs::path out = tmp_.path() / "out";
   int code = -1;
-  std::string log = cli("export iit " + sim().string() + " --vicon-rate 200 --out " + out.string(), code);
+  std::string log = cli("export iit " + sim().string() + " --layout dls --vicon-rate 200 --out " + out.string(), code);
   EXPECT_EQ(code, 2) << log;
   EXPECT_NE(log.find("groundtruth.csv:3:1: error [bad-value]"), std::string::npos) << log;
   expectNothingWritten(out);
   // An existing file at --out.
   spit(out, "x");
-  log = cli("export iit " + sim().string() + " --out " + out.string(), code);
+  log = cli("export iit " + sim().string() + " --layout dls --out " + out.string(), code);
   EXPECT_EQ(code, 2) << log;
   EXPECT_NE(log.find("exists and is not a folder"), std::string::npos) << log;
+}
+
+// --- the state-estimation benchmark layout ------------------------------------------------------
+
+/// One simulated 2 s log exported to the benchmark layout, shared by the tests.
+class IitBench : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("proprio_iitb_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    int code = -1;
+    std::string log = cli("simulate --terrain rigid --duration 2 --seed 3 --out " + sim().string(), code);
+    ASSERT_EQ(code, 0) << log;
+    log = cli("export iit " + sim().string() + " --out " + exported().string(), code);
+    ASSERT_EQ(code, 0) << log;
+    export_log_ = log;
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static fs::path sim() { return dir_ / "sim"; }
+  static fs::path exported() { return dir_ / "bench"; }
+  static fs::path dir_;
+  static std::string export_log_;
+  TempDir tmp_;
+};
+fs::path IitBench::dir_;
+std::string IitBench::export_log_;
+
+void expectSameSensors(const proprio::data::Dataset& a, const proprio::data::Dataset& b) {
+  ASSERT_EQ(a.imu.size(), b.imu.size());
+  EXPECT_EQ(a.imu.t, b.imu.t);
+  for (std::size_t k = 0; k < a.imu.size(); ++k) {
+    ASSERT_EQ(a.imu.gyro[k], b.imu.gyro[k]) << k;
+    ASSERT_EQ(a.imu.acc[k], b.imu.acc[k]) << k;
+  }
+  EXPECT_EQ(a.joints.t, b.joints.t);
+  EXPECT_EQ(a.joints.q, b.joints.q);
+  EXPECT_EQ(a.joints.qd, b.joints.qd);
+  EXPECT_FALSE(b.joints.has_tau);
+  ASSERT_TRUE(a.feet && b.feet);
+  ASSERT_TRUE(b.feet->has_contact);
+  EXPECT_FALSE(b.feet->has_force);
+  EXPECT_EQ(a.feet->t, b.feet->t);
+  EXPECT_EQ(a.feet->contact, b.feet->contact);
+}
+
+TEST_F(IitBench, ExportWritesTheLayout) {
+  const auto lines = splitLines(slurp(exported() / "sensor_data.csv"));
+  std::string want = "timestamp,imu_wx,imu_wy,imu_wz,imu_ax,imu_ay,imu_az";
+  for (const char* p : {"q_", "dq_"})
+    for (const char* leg : {"LF", "RF", "LH", "RH"})
+      for (const char* j : {"HAA", "HFE", "KFE"}) want += std::string(",") + p + leg + "_" + j;
+  want += ",contact_LF,contact_RF,contact_LH,contact_RH";
+  EXPECT_EQ(lines.at(0), want);
+  const proprio::data::Dataset ds = proprio::data::readDataset(sim());
+  ASSERT_EQ(lines.size(), ds.imu.size() + 1);
+  EXPECT_EQ(splitFields(lines[1]).size(), 35u);
+  const auto gt = splitLines(slurp(exported() / "groundtruth.csv"));
+  EXPECT_EQ(gt.at(0), "timestamp,px,py,pz,qx,qy,qz,qw,vx,vy,vz");
+  ASSERT_TRUE(ds.groundtruth);
+  EXPECT_EQ(gt.size(), ds.groundtruth->size() + 1);
+  EXPECT_NE(export_log_.find("contact flags from feet.csv"), std::string::npos) << export_log_;
+}
+
+TEST_F(IitBench, RoundTripAndRunWithGivenContacts) {
+  const fs::path out = tmp_.path() / "imported";
+  int code = -1;
+  std::string log = cli("import iit " + exported().string() + " --imu kvh1775 --gt-velocity world --out " + out.string(), code);
+  ASSERT_EQ(code, 0) << log;
+  EXPECT_NE(log.find("contact.source: given"), std::string::npos) << log;
+  const proprio::data::Dataset a = proprio::data::readDataset(sim());
+  const proprio::data::Dataset b = proprio::data::readDataset(out);
+  expectSameSensors(a, b);
+  EXPECT_EQ(b.meta.imu_name, "kvh1775");
+  EXPECT_LT((a.meta.R_b_imu - b.meta.R_b_imu).norm(), 1e-15);
+  ASSERT_TRUE(a.groundtruth && b.groundtruth);
+  ASSERT_EQ(a.groundtruth->size(), b.groundtruth->size());
+  ASSERT_TRUE(b.groundtruth->hasVelocity());
+  for (std::size_t k = 0; k < a.groundtruth->size(); ++k) {
+    ASSERT_EQ(a.groundtruth->t[k], b.groundtruth->t[k]) << k;
+    ASSERT_LT((a.groundtruth->p_w_b[k] - b.groundtruth->p_w_b[k]).norm(), 1e-12) << k;
+    ASSERT_LT((R(a.groundtruth->q_w_b[k]) - R(b.groundtruth->q_w_b[k])).norm(), 1e-12) << k;
+    ASSERT_LT((a.groundtruth->v_w_b[k] - b.groundtruth->v_w_b[k]).norm(), 1e-12) << k;
+  }
+  // Default: velocity not imported, IMU in the base frame.
+  const fs::path out2 = tmp_.path() / "imported2";
+  log = cli("import iit " + exported().string() + " --out " + out2.string(), code);
+  ASSERT_EQ(code, 0) << log;
+  const proprio::data::Dataset c = proprio::data::readDataset(out2);
+  ASSERT_TRUE(c.groundtruth);
+  EXPECT_FALSE(c.groundtruth->hasVelocity());
+  EXPECT_EQ(c.meta.R_b_imu, Mat3::Identity());
+  EXPECT_EQ(c.meta.p_b_imu, Vec3::Zero());
+  // --gt-velocity body: v_w = R_w_b v.
+  const fs::path out3 = tmp_.path() / "imported3";
+  log = cli("import iit " + exported().string() + " --gt-velocity body --out " + out3.string(), code);
+  ASSERT_EQ(code, 0) << log;
+  const proprio::data::Dataset d = proprio::data::readDataset(out3);
+  for (std::size_t k = 0; k < a.groundtruth->size(); k += 97)
+    ASSERT_LT((d.groundtruth->v_w_b[k] - R(a.groundtruth->q_w_b[k]) * a.groundtruth->v_w_b[k]).norm(), 1e-12) << k;
+
+  // proprio run with the given contacts.
+  const fs::path cfg = tmp_.path() / "given.yaml";
+  spit(cfg, "filter:\n  contact:\n    source: given\n");
+  log = cli("validate " + out.string(), code);
+  EXPECT_EQ(code, 0) << log;
+  const fs::path run = tmp_.path() / "run";
+  log = cli("run --dataset " + out.string() + " --estimator filter --config " + cfg.string() + " --out " + run.string(), code);
+  EXPECT_EQ(code, 0) << log;
+  EXPECT_TRUE(fs::exists(run / "filter" / "trajectory.csv")) << log;
+
+  // Exported again: the same bytes.
+  const fs::path again = tmp_.path() / "again";
+  log = cli("export iit " + out.string() + " --out " + again.string(), code);
+  ASSERT_EQ(code, 0) << log;
+  EXPECT_EQ(slurp(again / "sensor_data.csv"), slurp(exported() / "sensor_data.csv"));
+}
+
+TEST_F(IitBench, HeaderlessInputAndFlagsAboveHalf) {
+  // Without header lines, flags written as 0.9 / 0.1: the same dataset.
+  auto lines = splitLines(slurp(exported() / "sensor_data.csv"));
+  lines.erase(lines.begin());
+  for (auto& l : lines) {
+    auto f = splitFields(l);
+    for (std::size_t c = 31; c < 35; ++c) f[c] = f[c] == "1" ? "0.9" : "0.1";
+    l = joinFields(f);
+  }
+  auto gt = splitLines(slurp(exported() / "groundtruth.csv"));
+  gt.erase(gt.begin());
+  const fs::path d = tmp_.path() / "in";
+  fs::create_directories(d);
+  spit(d / "sensor_data.csv", joinLines(lines));
+  spit(d / "groundtruth.csv", joinLines(gt));
+  const fs::path out = tmp_.path() / "out";
+  int code = -1;
+  const std::string log = cli("import iit " + d.string() + " --imu kvh1775 --out " + out.string(), code);
+  ASSERT_EQ(code, 0) << log;
+  EXPECT_NE(log.find("(no header line)"), std::string::npos) << log;
+  expectSameSensors(proprio::data::readDataset(sim()), proprio::data::readDataset(out));
+}
+
+TEST_F(IitBench, MalformedFilesGiveFileLineColumnExitTwoAndNoOutput) {
+  const std::string s = slurp(exported() / "sensor_data.csv");
+  const std::string g = slurp(exported() / "groundtruth.csv");
+  const std::string headerless = s.substr(s.find('\n') + 1);
+  int col = 0, col_t = 0, col_hl = 0, col_q = 0;
+  const std::string bad_number = setField(s, 6, 9, "0.1y", &col);
+  const std::string t_repeat = setField(s, 8, 0, splitFields(splitLines(s)[6])[0], &col_t);
+  const std::string hl_bad = setField(headerless, 4, 33, "nope", &col_hl);
+  std::string bad_quat = setField(g, 5, 7, "3", &col_q);  // qw = 3
+  bad_quat = setField(bad_quat, 5, 4, splitFields(splitLines(g)[4])[4], &col_q);  // the error is at qx
+  int dummy = 0;
+  const std::string t_us = [&] {  // microseconds
+    auto ls = splitLines(s);
+    for (std::size_t l = 1; l < ls.size(); ++l) {
+      auto f = splitFields(ls[l]);
+      f[0] = std::to_string(std::stod(f[0]) * 1e6);
+      ls[l] = joinFields(f);
+    }
+    return joinLines(ls);
+  }();
+  (void)dummy;
+  std::string short_row = s;
+  {
+    auto ls = splitLines(s);
+    ls[11] = ls[11].substr(0, ls[11].rfind(','));  // 34 fields on line 12
+    short_row = joinLines(ls);
+  }
+  std::string short_header = s;
+  short_header.erase(0, short_header.find(',') + 1);  // header with 34 fields
+  const std::vector<ErrorCase> cases = {
+      {"bad number", bad_number, "", {"sensor_data.csv:6:" + std::to_string(col) + ": error [bad-number]: '0.1y'"}},
+      {"time not increasing", t_repeat, "", {"sensor_data.csv:8:1: error [time-not-increasing]"}},
+      {"headerless bad number", hl_bad, "", {"sensor_data.csv:4:" + std::to_string(col_hl) + ": error [bad-number]: 'nope'"}},
+      {"field count", short_row, "", {"sensor_data.csv:12:", "error [field-count]"}},
+      {"header field count", short_header, "", {"sensor_data.csv:1:1: error [field-count]: the header line has 34 fields, expected 35"}},
+      {"microseconds", t_us, "", {"sensor_data.csv:3:1: error [bad-value]"}},
+      {"quaternion", "", bad_quat, {"groundtruth.csv:5:" + std::to_string(col_q) + ": error [bad-value]: the quaternion qx, qy, qz, qw has norm"}},
+      {"gt velocity", "", "", {"--gt-velocity: error [bad-option]: 'up'"}, "--gt-velocity up"},
+      {"vicon option", "", "", {"--vicon-rate: error [bad-option]: only for the DLS layout"}, "--vicon-rate 100"},
+      {"unknown robot", "", "", {"--robot: error [bad-option]: 'hyx' is not a shipped robot"}, "--robot hyx"},
+      {"unknown imu", "", "", {"--imu: error [bad-robot]: robot 'hyq' has no IMU 'kvh'"}, "--imu kvh"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const fs::path d = tmp_.path() / "in";
+    fs::remove_all(d);
+    fs::create_directories(d);
+    spit(d / "sensor_data.csv", c.sensors.empty() ? s : c.sensors);
+    spit(d / "groundtruth.csv", c.vicon.empty() ? g : c.vicon);
+    const fs::path out = tmp_.path() / "sub" / "out";
+    int code = -1;
+    const std::string log = runCommand("cd " + tmp_.path().string() + " && " + PROPRIO_CLI + " import iit in --out " + out.string() +
+                                           (c.extra.empty() ? "" : " " + c.extra),
+                                       code);
+    EXPECT_EQ(code, 2) << log;
+    for (const auto& t : c.texts) EXPECT_NE(log.find(t), std::string::npos) << "want: " << t << "\ngot: " << log;
+    expectNoTemporaryPath(log, out);
+    expectNothingWritten(out);
+  }
+}
+
+TEST_F(IitBench, ExportRefusesALogWithoutContactFlags) {
+  proprio::data::Dataset ds = proprio::data::readDataset(sim());
+  ds.feet.reset();
+  ds.contacts.reset();
+  const fs::path d = tmp_.path() / "noflags";
+  proprio::data::writeDataset(ds, d);
+  const fs::path out = tmp_.path() / "sub" / "out";
+  int code = -1;
+  std::string log = cli("export iit " + d.string() + " --out " + out.string(), code);
+  EXPECT_EQ(code, 2) << log;
+  EXPECT_NE(log.find("feet.csv: error [io]: no contact flags"), std::string::npos) << log;
+  expectNoTemporaryPath(log, out);
+  expectNothingWritten(out);
+  // Without feet.csv but with contacts.csv: the true flags.
+  ds = proprio::data::readDataset(sim());
+  ds.feet.reset();
+  const fs::path d2 = tmp_.path() / "truth";
+  proprio::data::writeDataset(ds, d2);
+  log = cli("export iit " + d2.string() + " --out " + out.string(), code);
+  ASSERT_EQ(code, 0) << log;
+  EXPECT_NE(log.find("contact flags from contacts.csv"), std::string::npos) << log;
+  log = cli("export iit " + d2.string() + " --layout xyz --out " + (tmp_.path() / "o2").string(), code);
+  EXPECT_EQ(code, 2) << log;
+  EXPECT_NE(log.find("--layout: error [bad-option]"), std::string::npos) << log;
 }
 
 }  // namespace
