@@ -183,6 +183,29 @@ CsvFile readViconCsv(const fs::path& path) {
   }
 }
 
+/// InputError at joints.csv unless the IMU and the joints have the same time stamps.
+void requireSameTimes(const Dataset& ds, const char* layout_file) {
+  const ImuStream& imu = ds.imu;
+  const JointStream& joints = ds.joints;
+  const fs::path joints_file = ds.dir / "joints.csv";
+  if (imu.size() == 0) throw InputError(ErrorKind::kEmptyFile, (ds.dir / "imu.csv").string(), 0, 0, "no IMU samples");
+  for (std::size_t k = 0; k < std::max(imu.size(), joints.size()); ++k) {
+    if (k >= imu.size() || k >= joints.size() || imu.t[k] != joints.t[k]) {
+      auto at = [k](const std::vector<double>& t) {
+        if (k >= t.size()) return std::string("no row");
+        char b[40];
+        std::snprintf(b, sizeof b, "t = %.9g s", t[k]);
+        return std::string(b);
+      };
+      const std::string what = "row " + std::to_string(k + 1) + ": imu.csv has " + at(imu.t) + ", joints.csv " + at(joints.t);
+      const bool in_joints = k < joints.size();
+      throw InputError(ErrorKind::kBadValue, joints_file.string(), in_joints ? static_cast<int>(k) + 2 : 0, in_joints ? 1 : 0,
+                       what + ": " + layout_file + " has one time column, so the IMU and the joints must be sampled at the same "
+                                                   "time stamps (resample the log first)");
+    }
+  }
+}
+
 }  // namespace
 
 void IitImportOptions::validate() const {
@@ -396,25 +419,9 @@ std::vector<std::string> writeIit(const Dataset& ds, const fs::path& dir, const 
                          "readings to another point is not exact");
 
   // One time column for the IMU and the joints.
+  requireSameTimes(ds, "sensors.csv");
   const ImuStream& imu = ds.imu;
   const JointStream& joints = ds.joints;
-  const fs::path joints_file = ds.dir / "joints.csv";
-  if (imu.size() == 0) throw InputError(ErrorKind::kEmptyFile, (ds.dir / "imu.csv").string(), 0, 0, "no IMU samples");
-  for (std::size_t k = 0; k < std::max(imu.size(), joints.size()); ++k) {
-    if (k >= imu.size() || k >= joints.size() || imu.t[k] != joints.t[k]) {
-      auto at = [k](const std::vector<double>& t) {
-        if (k >= t.size()) return std::string("no row");
-        char b[40];
-        std::snprintf(b, sizeof b, "t = %.9g s", t[k]);
-        return std::string(b);
-      };
-      const std::string what = "row " + std::to_string(k + 1) + ": imu.csv has " + at(imu.t) + ", joints.csv " + at(joints.t);
-      const bool in_joints = k < joints.size();
-      throw InputError(ErrorKind::kBadValue, joints_file.string(), in_joints ? static_cast<int>(k) + 2 : 0, in_joints ? 1 : 0,
-                       what + ": sensors.csv has one time column, so the IMU and the joints must be sampled at the same "
-                                          "time stamps (resample the log first)");
-    }
-  }
   // Ground truth on the grid vicon.csv implies.
   const std::optional<GroundTruthStream>& gt = ds.groundtruth;
   if (gt) {
@@ -592,28 +599,6 @@ std::array<int, 4> legMap(const RobotModel& robot, const std::array<int, kLayout
   return legs;
 }
 
-/// InputError at joints.csv unless the IMU and the joints have the same time stamps.
-void requireSameTimes(const Dataset& ds, const char* layout_file) {
-  const ImuStream& imu = ds.imu;
-  const JointStream& joints = ds.joints;
-  const fs::path joints_file = ds.dir / "joints.csv";
-  if (imu.size() == 0) throw InputError(ErrorKind::kEmptyFile, (ds.dir / "imu.csv").string(), 0, 0, "no IMU samples");
-  for (std::size_t k = 0; k < std::max(imu.size(), joints.size()); ++k) {
-    if (k >= imu.size() || k >= joints.size() || imu.t[k] != joints.t[k]) {
-      auto at = [k](const std::vector<double>& t) {
-        if (k >= t.size()) return std::string("no row");
-        char b[40];
-        std::snprintf(b, sizeof b, "t = %.9g s", t[k]);
-        return std::string(b);
-      };
-      const std::string what = "row " + std::to_string(k + 1) + ": imu.csv has " + at(imu.t) + ", joints.csv " + at(joints.t);
-      const bool in_joints = k < joints.size();
-      throw InputError(ErrorKind::kBadValue, joints_file.string(), in_joints ? static_cast<int>(k) + 2 : 0, in_joints ? 1 : 0,
-                       what + ": " + layout_file + " has one time column, so the IMU and the joints must be sampled at the same "
-                                                   "time stamps (resample the log first)");
-    }
-  }
-}
 
 }  // namespace
 
