@@ -299,9 +299,9 @@ Dataset readIit(const fs::path& dir, const IitImportOptions& o) {
     throw csv.missingColumn(
         "no joint torque for " + join(no_torque) +
         ": the layout's HFE/KFE _forceMeasured is the hydraulic cylinder force [N], not a torque (its lever arm depends on "
-        "the joint angle and is not known to proprio), so the torques [N m] must come as <LEG>_<JNT>_tau columns. proprio's "
-        "contact detection is torque-based and joints.csv requires tau for every joint (contact.source foot_force/given is "
-        "planned); nothing was written");
+        "the joint angle and is not known to proprio), so the torques [N m] must come as <LEG>_<JNT>_tau columns. Without "
+        "torques proprio needs foot forces or contact flags (contact.source foot_force or given), which this layout does not "
+        "have either; nothing was written");
 
   // Rows: straight into the streams; the columns not used go to a scratch value each.
   const std::size_t n = csv.countLines();

@@ -413,7 +413,7 @@ TEST_F(IitCli, MalformedFilesGiveFileLineColumnExitTwoAndNoOutput) {
       {"time not increasing", t_repeat, "", {"sensors.csv:10:1: error [time-not-increasing]"}},
       {"no torques", no_tau, "",
        {"sensors.csv:1:1: error [missing-column]: no joint torque for LF_HFE_tau, RH_KFE_tau",
-        "cylinder force [N], not a torque", "contact.source foot_force/given is planned", "nothing was written"}},
+        "cylinder force [N], not a torque", "contact.source foot_force or given", "nothing was written"}},
       {"no header", headerless, "", {"sensors.csv:1:1: error [missing-column]: the first line is numbers, not a header"}},
       {"accelerometer in g", in_g, "", {"sensors.csv:1:", "error [bad-value]: the accelerometer B2_Xdd_r,B2_Ydd_r,B2_Zdd_r averages to |a| = "}},
       {"vicon bad number", "", vicon_bad, {"vicon.csv:3:" + vicon_t + ": error [bad-number]: 'abc'"}},
