@@ -196,9 +196,19 @@ std::string cli(const std::string& args, int& code) { return proprio::test::runC
 std::string table(const fs::path& study) { return slurp(study / "table.csv"); }
 
 TEST(SweepSlurm, AJobArrayGivesTheLocalTableListsFailedTasksAndResubmitsOnlyThem) {
+  // Under CI (CI=true, where ./proprio.sh installs the packages and runs as root) a missing
+  // package or user is a failure, not a skip: the Slurm backend is always tested there.
+  const char* ci = std::getenv("CI");
+  const bool must_run = ci != nullptr && std::string(ci) == "true";
   for (const char* p : {"/usr/sbin/munged", "/usr/sbin/slurmctld", "/usr/sbin/slurmd", "/usr/bin/sbatch", "/usr/bin/squeue"})
-    if (!fs::exists(p)) GTEST_SKIP() << p << " is absent: install the Debian packages slurm-wlm and munge (proprio.sh PACKAGES)";
-  if (::geteuid() != 0) GTEST_SKIP() << "the single-node Slurm of this test runs its daemons as root (SlurmUser=root)";
+    if (!fs::exists(p)) {
+      ASSERT_FALSE(must_run) << p << " is absent under CI: ./proprio.sh installs slurm-wlm and munge (PACKAGES)";
+      GTEST_SKIP() << p << " is absent: install the Debian packages slurm-wlm and munge (proprio.sh PACKAGES)";
+    }
+  if (::geteuid() != 0) {
+    ASSERT_FALSE(must_run) << "CI runs as root, this test needs it (SlurmUser=root)";
+    GTEST_SKIP() << "the single-node Slurm of this test runs its daemons as root (SlurmUser=root)";
+  }
 
   proprio::test::TempDir tmp;
   // The logs first (before the daemons take the cores): one good log, one with a broken imu.csv.
