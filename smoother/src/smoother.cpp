@@ -584,9 +584,13 @@ void FactorGraphSmoother::addHeightLink(Stance& s) {
 void FactorGraphSmoother::terrainStage(const legged::LeggedSample& in, const NavBiasState& est) {
   const int nl = model_->numLegs();
   for (int l = 0; l < nl; ++l) contact_flags_[static_cast<std::size_t>(l)] = contact_.leg(l).alpha;
-  for (int l = 0; l < nl; ++l) feet_w_[static_cast<std::size_t>(l)] = est.p_w_b + est.R_w_b * kin_.footPosition(l);
-  tracker_.update(in.t, contact_flags_.get(), feet_w_.get());
   const auto& o = options_.terrain;
+  // The feet's world positions only where the tracker uses them (merge_max_slide_m > 0; off by
+  // default in the smoothers, smootherStanceDefaults).
+  const bool slide_check = o.stance.merge_max_slide_m > 0.0;
+  if (slide_check)
+    for (int l = 0; l < nl; ++l) feet_w_[static_cast<std::size_t>(l)] = est.p_w_b + est.R_w_b * kin_.footPosition(l);
+  tracker_.update(in.t, contact_flags_.get(), slide_check ? feet_w_.get() : nullptr);
   for (int l = 0; l < nl; ++l) {
     const auto lu = static_cast<std::size_t>(l);
     const legged::StanceState& ts = tracker_.leg(l);
